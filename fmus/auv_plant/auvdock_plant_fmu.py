@@ -1,0 +1,104 @@
+# auvdock_plant_fmu.py - pythonfmu shell of the REMUS 100 plant; no physics here
+"""AuvPlant FMU: 6-DOF REMUS 100, RK4 sub-steps inside each communication step."""
+import math
+
+import numpy as np
+from pythonfmu import DefaultExperiment, Fmi2Causality
+
+from auvdock_fmu_base.checked_slave import CheckedSlave, StepRejected
+from auvdock_plant.dynamics import (INPUT_NAMES, STATE_NAMES, KinematicSingularity,
+                                    PlantModel, state_derivative)
+from auvdock_plant.integration import integrate_fixed
+from auvdock_plant.parameters import REMUS100
+
+IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
+_FIN = REMUS100.fin_max
+
+# name, unit, description of each state output (the order of STATE_NAMES)
+_STATES = {
+    "u": ("m/s", "surge velocity, body frame"),
+    "v": ("m/s", "sway velocity, body frame"),
+    "w": ("m/s", "heave velocity, body frame"),
+    "p": ("rad/s", "roll rate, body frame"),
+    "q": ("rad/s", "pitch rate, body frame"),
+    "r": ("rad/s", "yaw rate, body frame"),
+    "X": ("m", "north position of the CB, NED earth frame"),
+    "Y": ("m", "east position of the CB, NED earth frame"),
+    "Z": ("m", "depth of the CB, NED earth frame (positive down)"),
+    "phi": ("rad", "roll angle, ZYX Euler, NED"),
+    "theta": ("rad", "pitch angle, ZYX Euler, NED (positive nose up)"),
+    "psi": ("rad", "heading, ZYX Euler, NED, continuous (not wrapped)"),
+    "n": ("1/s", "actual propeller speed [rps]"),
+    "delta_r": ("rad", "actual rudder angle (+ turns the nose to port)"),
+    "delta_sp": ("rad", "actual port stern-plane angle (+ pitches the nose down)"),
+    "delta_ss": ("rad", "actual starboard stern-plane angle (+ pitches the nose down)"),
+}
+# declared ranges of the initial-state parameters <state>_0
+_RANGES = dict(u=(-5, 5), v=(-5, 5), w=(-5, 5), p=(-math.pi, math.pi), q=(-math.pi, math.pi),
+               r=(-math.pi, math.pi), X=(-1e6, 1e6), Y=(-1e6, 1e6), Z=(-1e3, 1.1e4),
+               phi=(-math.pi, math.pi), theta=(-math.radians(85), math.radians(85)),
+               psi=(-2 * math.pi, 2 * math.pi), n=(-REMUS100.n_max, REMUS100.n_max),
+               delta_r=(-_FIN, _FIN), delta_sp=(-_FIN, _FIN), delta_ss=(-_FIN, _FIN))
+_INPUTS = {
+    "n_cmd": ("1/s", "propeller speed command [rps], saturated at +-20 rps", None),
+    "delta_r_cmd": ("rad", "rudder command, saturated at +-30 deg", None),
+    "delta_sp_cmd": ("rad", "port stern-plane command, saturated at +-30 deg", None),
+    "delta_ss_cmd": ("rad", "starboard stern-plane command, saturated at +-30 deg", None),
+    "current_x": ("m/s", "ocean current toward north, NED earth frame", (-5, 5)),
+    "current_y": ("m/s", "ocean current toward east, NED earth frame", (-5, 5)),
+    "current_z": ("m/s", "ocean current downward, NED earth frame", (-5, 5)),
+}
+_SCALES = ("added_mass", "damping", "lift", "thrust")
+
+
+class AuvPlant(CheckedSlave):
+    """REMUS 100 after Prestero (2001) with a split stern plane, in rps and rad."""
+
+    author = "auvdock"
+    description = ("REMUS 100 AUV, nonlinear 6-DOF (Fossen form, Prestero 2001 coefficients), "
+                   "NED earth frame, body frame, SI units, rad, rps")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=100.0, step_size=0.1)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._x = np.zeros(len(STATE_NAMES))
+        self._model = None
+        for name in INPUT_NAMES:
+            unit, text, rng = _INPUTS[name]
+            setattr(self, name, 0.0)
+            self.add_variable(name, causality=IN, unit=unit, description=text,
+                              vmin=rng and rng[0], vmax=rng and rng[1])
+        for i, name in enumerate(STATE_NAMES):
+            unit, text = _STATES[name]
+            self.add_variable(name, causality=OUT, unit=unit, description=text,
+                              depends_on=[f"{name}_0"], getter=lambda i=i: self._x[i])
+        for name in STATE_NAMES:
+            unit, text = _STATES[name]
+            setattr(self, f"{name}_0", 0.0)
+            self.add_variable(f"{name}_0", causality=PAR, unit=unit,
+                              description=f"initial {text}",
+                              vmin=_RANGES[name][0], vmax=_RANGES[name][1])
+        for group in _SCALES:
+            setattr(self, f"scale_{group}", 1.0)
+            self.add_variable(f"scale_{group}", causality=PAR, unit="1", vmin=0.5, vmax=2.0,
+                              description=f"uncertainty multiplier on the {group.replace('_', ' ')} "
+                                          "coefficients (1 = nominal REMUS)")
+        self.sub_step = 0.01
+        self.add_variable("sub_step", causality=PAR, unit="s", vmin=1e-4, vmax=0.1,
+                          description="RK4 integration sub-step inside each communication step")
+
+    def initialize(self, start_time):
+        self._model = PlantModel.from_parameters(
+            **{g: getattr(self, f"scale_{g}") for g in _SCALES})
+        self._x = np.array([getattr(self, f"{name}_0") for name in STATE_NAMES], dtype=float)
+
+    def advance(self, t, h):
+        u = np.array([getattr(self, name) for name in INPUT_NAMES], dtype=float)
+        try:
+            x = integrate_fixed(state_derivative, t, self._x, h, self.sub_step, u, self._model)
+        except KinematicSingularity as exc:
+            raise StepRejected(f"theta: {exc}") from None
+        bad = [name for name, value in zip(STATE_NAMES, x) if not math.isfinite(value)]
+        if bad:
+            raise StepRejected(f"the state diverged ({', '.join(bad)} not finite)")
+        self._x = x

@@ -1,0 +1,56 @@
+# trim.py - steady straight-and-level flight of the plant
+"""Trim: the actuator positions and attitude that hold straight, level flight."""
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .dynamics import PlantModel, state_derivative
+
+__all__ = ["TrimPoint", "trim_straight_level"]
+
+
+@dataclass(frozen=True)
+class TrimPoint:
+    """A steady, straight, level flight condition (SI units, rad, rps)."""
+
+    n: float            # propeller speed [rps]
+    u: float            # surge [m/s]
+    v: float            # sway [m/s]
+    w: float            # heave [m/s]
+    phi: float          # roll [rad]
+    theta: float        # pitch [rad]
+    delta_r: float      # rudder [rad]
+    delta_s: float      # each stern-plane half [rad] (the paper's delta_s is twice this)
+    residual: float     # norm of x_dot at the solution
+
+    def state(self, X=0.0, Y=0.0, Z=0.0, psi=0.0):
+        """The 16-element plant state at this trim, placed at (X, Y, Z, psi)."""
+        return np.array([self.u, self.v, self.w, 0.0, 0.0, 0.0, X, Y, Z, self.phi,
+                         self.theta, psi, self.n, self.delta_r, self.delta_s,
+                         self.delta_s])
+
+
+def trim_straight_level(n, model=None, *, u_guess=2.0):
+    """Solve x_dot = 0 with p = q = r = 0 and no climb, for propeller speed n [rps].
+
+    Unknowns [u, v, w, phi, theta, delta_s, delta_r]; equations nu_dot = 0
+    (6) and Z_dot = 0 (1).  The roll moment of the propeller torque is held by
+    the metacentric righting moment, as on REMUS (Prestero's -5.3 deg offset);
+    the stern-plane halves are kept equal (no differential).
+    """
+    model = PlantModel.from_parameters() if model is None else model
+    u_in = np.zeros(7)
+    u_in[0] = n
+
+    def residual(z):
+        u, v, w, phi, theta, ds, dr = z
+        x = np.array([u, v, w, 0, 0, 0, 0, 0, 0, phi, theta, 0, n, dr, ds, ds])
+        u_in[1:4] = (dr, ds, ds)
+        xd = state_derivative(0.0, x, u_in, model)
+        return np.r_[xd[0:6], xd[8]]
+
+    sol = least_squares(residual, [u_guess, 0, 0, 0, 0, 0, 0], xtol=1e-14, ftol=1e-14,
+                        gtol=1e-14)
+    u, v, w, phi, theta, ds, dr = sol.x
+    return TrimPoint(n, u, v, w, phi, theta, dr, ds, float(np.linalg.norm(sol.fun)))

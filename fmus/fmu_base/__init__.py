@@ -1,0 +1,1 @@
+"""auvdock_fmu_base: FMI plumbing shared by the auvdock FMUs (installed from fmus/fmu_base)."""

@@ -1,0 +1,1 @@
+"""auvdock_launcher: placeholder until its issue."""

@@ -1,0 +1,1 @@
+"""auvdock_smc: placeholder until its issue."""

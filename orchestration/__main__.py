@@ -1,0 +1,4 @@
+"""python -m auvdock."""
+from .cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,82 @@
+# cli.py - the auvdock command line: argparse and dispatch to the library
+"""auvdock build | run | validate."""
+import argparse
+import json
+from pathlib import Path
+import sys
+
+__all__ = ["main"]
+
+
+def _progress(t, t_stop):
+    print(f"  t = {t:7.1f} / {t_stop:.1f} s ({100 * t / t_stop:3.0f} %)", file=sys.stderr, flush=True)
+
+
+def _cmd_build(args):
+    from .scenarios import build_all
+    for name, path in build_all(args.out).items():
+        print(f"{name}: {path}")
+    return 0
+
+
+def _cmd_run(args):
+    from .exceptions import CosimError
+    from .scenarios import SCENARIOS, build_all
+    from .master import SimulationSettings, simulate
+    from .ssp import read_ssp
+    sc = SCENARIOS[args.scenario]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    ssp = Path(args.ssp) if args.ssp else out / f"{sc.name}.ssp"
+    if not ssp.exists():
+        print(f"building {ssp} ...", file=sys.stderr)
+        build_all(out, fmus=sc.fmus, scenarios=[sc.name])
+    settings = SimulationSettings(step_size=args.step, stop_time=args.stop_time,
+                                  coupling=args.coupling, output=out / f"{sc.name}.csv",
+                                  progress=_progress)
+    print(f"running {sc.name}: {sc.description}", file=sys.stderr)
+    try:
+        res = simulate(read_ssp(ssp), settings)
+    except CosimError as exc:
+        print(f"error: {exc}\n(results up to the failure are in {settings.output})", file=sys.stderr)
+        return 2
+    summary = sc.metrics(res) if sc.metrics else {}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    figures = sc.figures(res, out) if sc.figures else []
+    print(json.dumps(summary, indent=2))
+    for f in [settings.output, out / "summary.json", *figures]:
+        print(f"wrote {f}")
+    return 0
+
+
+def _cmd_validate(args):
+    from fmpy.validation import validate_fmu
+    problems = 0
+    for fmu in args.fmus:
+        found = validate_fmu(fmu)
+        problems += len(found)
+        print(f"{fmu}: " + ("no problems" if not found else "\n  ".join(["problems:"] + found)))
+    return min(problems, 1)
+
+
+def main(argv=None):
+    """Entry point of the ``auvdock`` console script."""
+    from .scenarios import SCENARIOS
+    ap = argparse.ArgumentParser(prog="auvdock", description=__doc__)
+    sub = ap.add_subparsers(dest="command", required=True)
+    b = sub.add_parser("build", help="build the FMUs and the scenario SSP archives")
+    b.add_argument("--out", default="build", help="output folder (default: build)")
+    b.set_defaults(fn=_cmd_build)
+    r = sub.add_parser("run", help="run a scenario through the FMUs and write CSV, PNG and summary.json")
+    r.add_argument("scenario", choices=sorted(SCENARIOS))
+    r.add_argument("--out", default="out", help="output folder (default: out)")
+    r.add_argument("--ssp", help="run this SSP instead of building <out>/<scenario>.ssp")
+    r.add_argument("--step", type=float, default=0.1, help="communication step [s] (default 0.1)")
+    r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
+    r.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi")
+    r.set_defaults(fn=_cmd_run)
+    v = sub.add_parser("validate", help="fmpy validation of FMU files")
+    v.add_argument("fmus", nargs="+")
+    v.set_defaults(fn=_cmd_validate)
+    args = ap.parse_args(argv)
+    return args.fn(args)

@@ -1,0 +1,33 @@
+# exceptions.py - the master's error types
+"""Errors raised by the co-simulation master and the SSP reader."""
+
+__all__ = ["CosimError", "SspError", "WiringError"]
+
+
+class SspError(ValueError):
+    """The SSP archive or its SystemStructure.ssd is malformed or inconsistent."""
+
+
+class WiringError(SspError):
+    """A connection names an unknown component or variable, or joins the wrong causalities."""
+
+
+class CosimError(RuntimeError):
+    """A component failed during co-simulation.
+
+    Attributes
+    ----------
+    component : str   instance name
+    call : str        the FMI call (or 'output' for a non-finite output)
+    time : float      communication point at which it failed [s]
+    variable : str or None
+    messages : list of str   what the FMU logged about it
+    """
+
+    def __init__(self, component, call, time, messages=(), variable=None):
+        self.component, self.call, self.time = component, call, time
+        self.variable, self.messages = variable, list(messages)
+        what = f"variable {variable!r}, " if variable else ""
+        text = f"component {component!r} failed in {call} at t = {time:.6g} s ({what}"
+        text += "FMU log: " + (" | ".join(self.messages) if self.messages else "nothing logged") + ")"
+        super().__init__(text)

@@ -1,0 +1,215 @@
+# master.py - fixed-step co-simulation of an SSP system on fmpy's FMU2Slave
+"""A generic master: it knows FMI and SSP, nothing about vehicles.
+
+Coupling
+--------
+``jacobi`` (default) is OSP libcosim's fixed-step algorithm: at every
+communication point t_k = t0 + k h all components step from t_k in parallel
+(no one sees another's new outputs), then every output is copied to the inputs
+it feeds.  At t0 the outputs are propagated through the connections
+``initial_passes`` times inside initialisation mode, so chains of direct
+feed-through settle before the first step.
+
+``gauss-seidel`` steps the components one after another in ``order``; each
+one's inputs are refreshed from the outputs just computed, so a component later
+in the order sees the others' values at t_{k+1}.
+"""
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+import shutil
+import tempfile
+import time as _time
+
+from fmpy import extract
+
+from .exceptions import CosimError, WiringError
+from .fmu_instance import FmuInstance
+from .results import CsvRecorder
+
+__all__ = ["SimulationSettings", "simulate"]
+
+
+@dataclass
+class SimulationSettings:
+    """Options of :func:`simulate`.
+
+    Attributes
+    ----------
+    step_size : float
+        Communication step h [s]; 0.1 s is the paper's 10 Hz.
+    start_time, stop_time : float, optional
+        Override the SSP's default experiment [s].
+    coupling : {'jacobi', 'gauss-seidel'}
+    order : sequence of str, optional
+        Gauss-Seidel order of the component names (default: SSP order).
+    output : path-like, optional
+        CSV file, written row by row as the run goes.
+    parameters : dict
+        ``"instance.variable" -> value``, applied over the SSP bindings.
+    initial_passes : int, optional
+        Output-to-input propagation passes at t0 (default: number of components).
+    progress : callable, optional
+        ``progress(t, t_stop)``, called about once a second of wall time.
+    """
+
+    step_size: float = 0.1
+    start_time: float = None
+    stop_time: float = None
+    coupling: str = "jacobi"
+    order: tuple = None
+    output: Path = None
+    parameters: dict = field(default_factory=dict)
+    initial_passes: int = None
+    progress: object = None
+
+
+def _open_instances(system, workdir):
+    extracted, instances = {}, {}
+    for comp in system.components:
+        src = system.fmu_path(comp)
+        if src not in extracted:
+            extracted[src] = extract(str(src), tempfile.mkdtemp(dir=workdir))
+        instances[comp.name] = FmuInstance(comp.name, src, unzip_dir=extracted[src])
+    return instances
+
+
+def _wiring(system, instances):
+    """Per connection (source instance, output, target instance, input); checked."""
+    fed = {}
+    wiring = []
+    for c in system.connections:
+        src, dst = instances[c.start_element], instances[c.end_element]
+        out = src.variable(c.start_connector, ("output",))
+        inp = dst.variable(c.end_connector, ("input",))
+        if out.type != inp.type:
+            raise WiringError(f"{c.start_element}.{c.start_connector} ({out.type}) cannot feed "
+                              f"{c.end_element}.{c.end_connector} ({inp.type})")
+        key = (c.end_element, c.end_connector)
+        if key in fed:
+            raise WiringError(f"{key[0]}.{key[1]} is fed twice ({fed[key]} and "
+                              f"{c.start_element}.{c.start_connector})")
+        fed[key] = f"{c.start_element}.{c.start_connector}"
+        wiring.append((c.start_element, c.start_connector, c.end_element, c.end_connector))
+    return wiring
+
+
+def _bindings(system, settings):
+    values = {c.name: dict(c.parameters) for c in system.components}
+    for key, value in settings.parameters.items():
+        cname, _, var = key.partition(".")
+        if cname not in values or not var:
+            raise WiringError(f"parameter override {key!r}: expected 'instance.variable' "
+                              f"with instance in {sorted(values)}")
+        values[cname][var] = value
+    return values
+
+
+def simulate(system, settings=None):
+    """Co-simulate ``system`` at a fixed step; return the recorded :class:`Results`.
+
+    Every output of every component is recorded at t0 and after each step.
+
+    Raises
+    ------
+    CosimError
+        When a component fails (FMI status above warning) or produces a
+        non-finite output.  It names the component, the call or variable and
+        the time; the CSV (if any) holds every row up to the failure, and the
+        results so far are attached as ``error.results``.
+    WiringError
+        For connections or parameters that do not match the FMUs.
+    """
+    settings = settings or SimulationSettings()
+    t0 = system.start_time if settings.start_time is None else settings.start_time
+    t_stop = system.stop_time if settings.stop_time is None else settings.stop_time
+    h = float(settings.step_size)
+    n_steps = round((t_stop - t0) / h)
+    if h <= 0 or n_steps < 1 or not math.isclose(t0 + n_steps * h, t_stop, rel_tol=0, abs_tol=1e-9 * max(1.0, abs(t_stop))):
+        raise ValueError(f"the run {t0}..{t_stop} s is not a whole number of {h} s steps")
+    if settings.coupling not in ("jacobi", "gauss-seidel"):
+        raise ValueError(f"coupling must be 'jacobi' or 'gauss-seidel', not {settings.coupling!r}")
+
+    workdir = tempfile.mkdtemp(prefix="auvdock_run_")
+    instances = _open_instances(system, workdir)
+    recorder = None
+    try:
+        wiring = _wiring(system, instances)
+        order = list(settings.order or [c.name for c in system.components])
+        if sorted(order) != sorted(instances):
+            raise WiringError(f"order {order} must name each component once")
+        bindings = _bindings(system, settings)
+        outputs = {name: inst.names("output") for name, inst in instances.items()}
+        getters = {name: inst.getter(outputs[name]) for name, inst in instances.items()}
+        index = {(name, v): i for name in instances for i, v in enumerate(outputs[name])}
+        feeds = {name: [(s, so, ei) for s, so, e, ei in wiring if e == name] for name in instances}
+        columns = ["time"] + [f"{name}.{v}" for name in order for v in outputs[name]]
+        recorder = CsvRecorder(columns, settings.output)
+        values = {}
+
+        def read(name, t):
+            vals = getters[name](t)
+            for var, val in zip(outputs[name], vals):
+                if not math.isfinite(val):
+                    raise CosimError(name, "output", t, instances[name].new_messages(), variable=var)
+            values[name] = vals
+
+        def transfer(name, t):
+            if feeds[name]:
+                instances[name].set_values(
+                    {ei: values[s][index[(s, so)]] for s, so, ei in feeds[name]}, t)
+
+        for name, inst in instances.items():
+            inst.call("fmi2Instantiate", t0, inst.fmu.instantiate, loggingOn=True,
+                      callbacks=inst._callbacks)
+            inst.call("fmi2SetupExperiment", t0, inst.fmu.setupExperiment,
+                      startTime=t0, stopTime=t_stop)
+            if bindings[name]:
+                inst.set_values(bindings[name], t0)
+            inst.call("fmi2EnterInitializationMode", t0, inst.fmu.enterInitializationMode)
+        for _ in range(settings.initial_passes or len(instances)):
+            for name in order:
+                read(name, t0)
+            for name in order:
+                transfer(name, t0)
+        for name, inst in instances.items():
+            inst.call("fmi2ExitInitializationMode", t0, inst.fmu.exitInitializationMode)
+        for name in order:
+            read(name, t0)
+        recorder.record([t0] + [x for name in order for x in values[name]])
+
+        wall = _time.monotonic()
+        for k in range(n_steps):
+            t = t0 + k * h
+            if settings.coupling == "jacobi":
+                for name in order:
+                    transfer(name, t)
+                for name in order:
+                    instances[name].call("fmi2DoStep", t, instances[name].fmu.doStep,
+                                         currentCommunicationPoint=t, communicationStepSize=h)
+                t_next = t0 + (k + 1) * h
+                for name in order:
+                    read(name, t_next)
+            else:
+                t_next = t0 + (k + 1) * h
+                for name in order:
+                    transfer(name, t)
+                    instances[name].call("fmi2DoStep", t, instances[name].fmu.doStep,
+                                         currentCommunicationPoint=t, communicationStepSize=h)
+                    read(name, t_next)
+            recorder.record([t_next] + [x for name in order for x in values[name]])
+            if settings.progress and _time.monotonic() - wall > 1.0:
+                wall = _time.monotonic()
+                settings.progress(t_next, t_stop)
+        for name, inst in instances.items():
+            inst.call("fmi2Terminate", t_stop, inst.fmu.terminate)
+        return recorder.results()
+    except CosimError as exc:
+        exc.results = recorder.results() if recorder else None
+        raise
+    finally:
+        if recorder:
+            recorder.close()
+        for inst in instances.values():
+            inst.close()
+        shutil.rmtree(workdir, ignore_errors=True)

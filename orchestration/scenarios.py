@@ -1,0 +1,112 @@
+# scenarios.py - the product's FMUs and the named scenario systems
+"""What ``auvdock build`` makes and ``auvdock run`` runs.
+
+This is the one module of the orchestration package that knows the vehicle:
+which FMUs exist, how the scenarios are wired and parameterised, and which
+figures and metrics each produces.  The master itself stays generic.
+"""
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from .build import build_fmu, package_dir
+from .ssp import Component, System, write_ssp
+
+__all__ = ["FMUS", "SCENARIOS", "build_all", "fmu_connectors"]
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    """One of our FMUs: its slave script and the packages bundled with it."""
+
+    name: str            # file name without .fmu (= slave class name)
+    package: str         # package holding the slave script
+    script: str          # slave script file name, unique across FMUs
+    bundles: tuple       # import names copied into resources/
+
+    def script_path(self):
+        return package_dir(self.package) / self.script
+
+
+FMUS = {
+    "AuvPlant": FmuSpec("AuvPlant", "auvdock_plant", "auvdock_plant_fmu.py",
+                        ("auvdock_plant", "auvdock_fmu_base")),
+}
+
+
+def fmu_connectors(fmu_path):
+    """SSP connectors (kind, type) for every input, output and parameter of an FMU."""
+    md = read_model_description(str(fmu_path))
+    return {v.name: (v.causality, v.type) for v in md.modelVariables
+            if v.causality in ("input", "output", "parameter")}
+
+
+@dataclass
+class Scenario:
+    """A named system: how to make its SSP and how long it runs."""
+
+    name: str
+    description: str
+    make_system: object        # (fmu paths by name) -> System
+    fmus: tuple
+    stop_time: float
+    metrics: object = None     # (Results) -> dict
+    figures: object = None     # (Results, out_dir) -> list of paths
+    extra: dict = field(default_factory=dict)
+
+
+def _turning_circle_system(fmu_paths, rudder_deg=13.6, n=20.0, stop_time=120.0):
+    from auvdock_plant.trim import trim_straight_level
+    trim = trim_straight_level(n)
+    x0 = dict(zip(("u", "v", "w", "phi", "theta"), (trim.u, trim.v, trim.w, trim.phi, trim.theta)))
+    params = {f"{k}_0": float(v) for k, v in x0.items()}
+    params.update(n_0=float(n), delta_sp_0=trim.delta_s, delta_ss_0=trim.delta_s,
+                  delta_r_0=trim.delta_r, n_cmd=float(n), delta_r_cmd=math.radians(rudder_deg),
+                  delta_sp_cmd=trim.delta_s, delta_ss_cmd=trim.delta_s, Z_0=20.0)
+    plant = Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
+                      params)
+    return System("turning-circle", [plant], [], 0.0, stop_time)
+
+
+def _turning_circle_metrics(res):
+    from .metrics import steady_turn
+    return steady_turn(res["time"], res["plant.X"], res["plant.Y"], res["plant.u"], res["plant.r"])
+
+
+def _turning_circle_figures(res, out_dir):
+    from .plots import plot_turning_circle
+    return plot_turning_circle(res, out_dir)
+
+
+SCENARIOS = {
+    "turning-circle": Scenario(
+        "turning-circle",
+        "open-loop turning circle at 20 rps and 13.6 deg rudder, stern planes at trim",
+        _turning_circle_system, ("AuvPlant",), 120.0,
+        _turning_circle_metrics, _turning_circle_figures),
+}
+
+
+def build_all(out_dir, fmus=None, scenarios=None):
+    """Build the FMUs and the scenario SSP archives into ``out_dir``.
+
+    Returns
+    -------
+    dict
+        name -> path, for every FMU (``AuvPlant``) and SSP (``turning-circle``).
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    built = {}
+    for name in fmus or FMUS:
+        spec = FMUS[name]
+        built[name] = build_fmu(spec.script_path(), spec.bundles, out_dir)
+    for name in scenarios or SCENARIOS:
+        sc = SCENARIOS[name]
+        system = sc.make_system(built)
+        system.stop_time = sc.stop_time
+        built[name] = write_ssp(system, out_dir / f"{name}.ssp",
+                                {f"resources/{f}.fmu": built[f] for f in sc.fmus})
+    return built
