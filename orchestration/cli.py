@@ -12,6 +12,16 @@ def _progress(t, t_stop):
     print(f"  t = {t:7.1f} / {t_stop:.1f} s ({100 * t / t_stop:3.0f} %)", file=sys.stderr, flush=True)
 
 
+def _assignment(text):
+    name, sep, value = text.partition("=")
+    if not sep or "." not in name:
+        raise argparse.ArgumentTypeError(f"expected INSTANCE.VAR=VALUE, got {text!r}")
+    try:
+        return name, int(value) if value.strip().lstrip("-").isdigit() else float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{value!r} is not a number") from None
+
+
 def _cmd_build(args):
     from .scenarios import build_all
     for name, path in build_all(args.out).items():
@@ -20,7 +30,7 @@ def _cmd_build(args):
 
 
 def _cmd_run(args):
-    from .exceptions import CosimError
+    from .exceptions import CosimError, SspError
     from .scenarios import SCENARIOS, build_all
     from .master import SimulationSettings, simulate
     from .ssp import read_ssp
@@ -33,12 +43,15 @@ def _cmd_run(args):
         build_all(out, fmus=sc.fmus, scenarios=[sc.name])
     settings = SimulationSettings(step_size=args.step, stop_time=args.stop_time,
                                   coupling=args.coupling, output=out / f"{sc.name}.csv",
-                                  progress=_progress)
+                                  progress=_progress, parameters=dict(args.set))
     print(f"running {sc.name}: {sc.description}", file=sys.stderr)
     try:
         res = simulate(read_ssp(ssp), settings)
     except CosimError as exc:
         print(f"error: {exc}\n(results up to the failure are in {settings.output})", file=sys.stderr)
+        return 2
+    except (SspError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
         return 2
     summary = sc.metrics(res) if sc.metrics else {}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
@@ -74,6 +87,9 @@ def main(argv=None):
     r.add_argument("--step", type=float, default=0.1, help="communication step [s] (default 0.1)")
     r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
     r.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi")
+    r.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",
+                   default=[], help="override a parameter or input start value, e.g. "
+                                    "plant.delta_r_cmd=0.5236 (SI units, rad)")
     r.set_defaults(fn=_cmd_run)
     v = sub.add_parser("validate", help="fmpy validation of FMU files")
     v.add_argument("fmus", nargs="+")

@@ -52,6 +52,11 @@ class FmuInstance:
         except Exception:  # noqa: BLE001 - messages then arrive unformatted
             pass
 
+    def instantiate(self, t=0.0):
+        """fmi2Instantiate with logging on, the FMU's messages going to :attr:`log`."""
+        self.call("fmi2Instantiate", t, self.fmu.instantiate, loggingOn=True,
+                  callbacks=self._callbacks)
+
     def _logger(self, env, instance, status, category, message):
         self.log.append((_STATUS[status] if 0 <= status < 6 else str(status),
                          message.decode("utf-8", "replace")))

@@ -160,8 +160,7 @@ def simulate(system, settings=None):
                     {ei: values[s][index[(s, so)]] for s, so, ei in feeds[name]}, t)
 
         for name, inst in instances.items():
-            inst.call("fmi2Instantiate", t0, inst.fmu.instantiate, loggingOn=True,
-                      callbacks=inst._callbacks)
+            inst.instantiate(t0)
             inst.call("fmi2SetupExperiment", t0, inst.fmu.setupExperiment,
                       startTime=t0, stopTime=t_stop)
             if bindings[name]:

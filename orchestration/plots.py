@@ -8,6 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .metrics import fit_circle  # noqa: E402
+
 __all__ = ["plot_turning_circle"]
 
 
@@ -19,6 +21,11 @@ def plot_turning_circle(res, out_dir, instance="plant"):
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.8))
     ax[0].plot(g("Y"), g("X"), lw=1.2)
     ax[0].plot(g("Y")[0], g("X")[0], "go", label="start")
+    half = t >= t[0] + 0.5 * (t[-1] - t[0])
+    xc, yc, radius, _ = fit_circle(g("X")[half], g("Y")[half])
+    ang = np.linspace(0, 2 * np.pi, 200)
+    ax[0].plot(yc + radius * np.sin(ang), xc + radius * np.cos(ang), "k--", lw=0.8,
+               label=f"fitted circle, R = {radius:.2f} m")
     ax[0].set_xlabel("Y east [m]")
     ax[0].set_ylabel("X north [m]")
     ax[0].set_aspect("equal", adjustable="datalim")

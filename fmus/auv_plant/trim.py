@@ -50,7 +50,16 @@ def trim_straight_level(n, model=None, *, u_guess=2.0):
         xd = state_derivative(0.0, x, u_in, model)
         return np.r_[xd[0:6], xd[8]]
 
-    sol = least_squares(residual, [u_guess, 0, 0, 0, 0, 0, 0], xtol=1e-14, ftol=1e-14,
-                        gtol=1e-14)
-    u, v, w, phi, theta, ds, dr = sol.x
+    # The fins stall and the hull's Munk moment is destabilising, so a poor
+    # first guess can end in a local minimum; try a few speeds, keep the best.
+    best = None
+    for guess in (u_guess, 0.13 * n, 2.0, 1.0):
+        sol = least_squares(residual, [guess, 0, 0, 0, 0, 0, 0], xtol=1e-14, ftol=1e-14,
+                            gtol=1e-14)
+        if best is None or sol.cost < best.cost:
+            best = sol
+        if best.cost < 1e-24:
+            break
+    u, v, w, phi, theta, ds, dr = best.x
+    sol = best
     return TrimPoint(n, u, v, w, phi, theta, dr, ds, float(np.linalg.norm(sol.fun)))

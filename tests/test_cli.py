@@ -1,0 +1,42 @@
+"""The auvdock command line, run as a separate process like a user would."""
+import json
+import subprocess
+import sys
+import zipfile
+
+import pytest
+
+from auvdock.results import read_csv
+
+
+def auvdock(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "auvdock", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_build_makes_self_contained_ssp(tmp_path):
+    proc = auvdock("build", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    with zipfile.ZipFile(tmp_path / "turning-circle.ssp") as z:
+        names = set(z.namelist())
+    assert {"SystemStructure.ssd", "resources/AuvPlant.fmu", "resources/plant.ssv"} <= names
+    assert auvdock("validate", str(tmp_path / "AuvPlant.fmu")).returncode == 0
+
+
+def test_run_turning_circle_writes_csv_figures_and_summary(tmp_path):
+    proc = auvdock("run", "turning-circle", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert "%" in proc.stderr                       # progress was shown
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["radius_m"] == pytest.approx(6.0, rel=0.15)
+    res = read_csv(tmp_path / "turning-circle.csv")
+    assert res.names[0] == "time" and "plant.psi" in res.names and len(res) == 1201
+    for png in ("track.png", "speed_roll_pitch.png"):
+        data = (tmp_path / png).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+
+
+def test_run_failure_is_reported_with_component_and_time(tmp_path):
+    """A stop time that is not on the 0.1 s grid is refused before anything runs."""
+    proc = auvdock("run", "turning-circle", "--out", str(tmp_path), "--stop-time", "1.05")
+    assert proc.returncode == 2 and "error:" in proc.stderr and "whole number" in proc.stderr
