@@ -46,16 +46,20 @@ def _cmd_run(args):
                                   progress=_progress, parameters=dict(args.set))
     print(f"running {sc.name}: {sc.description}", file=sys.stderr)
     try:
-        res = simulate(read_ssp(ssp), settings)
+        system = read_ssp(ssp)
+        for key, value in settings.parameters.items():   # so metrics see the overrides too
+            cname, _, var = key.partition(".")
+            system.component(cname).parameters[var] = value
+        res = simulate(system, settings)
     except CosimError as exc:
         print(f"error: {exc}\n(results up to the failure are in {settings.output})", file=sys.stderr)
         return 2
     except (SspError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    summary = sc.metrics(res) if sc.metrics else {}
+    summary = sc.metrics(res, system) if sc.metrics else {}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    figures = sc.figures(res, out) if sc.figures else []
+    figures = sc.figures(res, out, system) if sc.figures else []
     print(json.dumps(summary, indent=2))
     for f in [settings.output, out / "summary.json", *figures]:
         print(f"wrote {f}")

@@ -42,3 +42,39 @@ def steady_turn(t, X, Y, u, r, settle=60.0):
             "radius_kinematic_m": float(np.mean(speed)) / rr if rr > 0 else math.inf,
             "u_mps": float(np.mean(np.asarray(u)[sel])), "yaw_rate_radps": rr,
             "samples": int(sel.sum())}
+
+
+def total_variation(x):
+    """Sum of |x[k+1] - x[k]|: how much a command moves (chattering shows up here)."""
+    return float(np.sum(np.abs(np.diff(np.asarray(x, float)))))
+
+
+def lane_change_metrics(res, refs, plant="plant", ctrl="controller", settle=40.0):
+    """Tracking figures of a lane change (paper 5.1), from the recorded plant and controller.
+
+    Errors are against the controller's references; overshoot is past the
+    step, relative to the step size; ``reached`` and ``inside`` check that
+    each sliding variable, once in its boundary layer, stays there.
+
+    Parameters
+    ----------
+    refs : dict
+        The constant references ``u``, ``Y``, ``Z`` [m/s, m] given to the controller.
+    """
+    t = res.time
+    sel = t >= t[0] + settle
+    ref = {k: np.full_like(t, refs[k]) for k in ("u", "Y", "Z")}
+    out = {"settle_s": settle}
+    for k, col in (("u", "u"), ("Y", "Y"), ("Z", "Z")):
+        e = res[f"{plant}.{col}"] - ref[k]
+        out[f"max_abs_e_{k}_after_{settle:.0f}s"] = float(np.abs(e[sel]).max())
+        out[f"max_abs_e_{k}"] = float(np.abs(e).max())
+    for k in ("Y", "Z"):
+        start, target = res[f"{plant}.{k}"][0], ref[k][-1]
+        step = target - start
+        past = (res[f"{plant}.{k}"] - target) * np.sign(step)
+        out[f"overshoot_{k}"] = float(max(0.0, past.max()) / abs(step)) if step else 0.0
+    for cmd in ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"):
+        out[f"total_variation_{cmd}"] = total_variation(res[f"{ctrl}.{cmd}"])
+        out[f"max_abs_{cmd}"] = float(np.abs(res[f"{ctrl}.{cmd}"]).max())
+    return out

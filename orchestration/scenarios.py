@@ -12,7 +12,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .build import build_fmu, package_dir
-from .ssp import Component, System, write_ssp
+from .ssp import Component, System, connect_by_name, write_ssp
 
 __all__ = ["FMUS", "SCENARIOS", "build_all", "fmu_connectors"]
 
@@ -33,6 +33,8 @@ class FmuSpec:
 FMUS = {
     "AuvPlant": FmuSpec("AuvPlant", "auvdock_plant", "auvdock_plant_fmu.py",
                         ("auvdock_plant", "auvdock_fmu_base")),
+    "SmcController": FmuSpec("SmcController", "auvdock_smc", "auvdock_smc_fmu.py",
+                             ("auvdock_smc", "auvdock_plant", "auvdock_fmu_base")),
 }
 
 
@@ -52,8 +54,8 @@ class Scenario:
     make_system: object        # (fmu paths by name) -> System
     fmus: tuple
     stop_time: float
-    metrics: object = None     # (Results) -> dict
-    figures: object = None     # (Results, out_dir) -> list of paths
+    metrics: object = None     # (Results, System) -> dict
+    figures: object = None     # (Results, out_dir, System) -> list of paths
     extra: dict = field(default_factory=dict)
 
 
@@ -70,14 +72,44 @@ def _turning_circle_system(fmu_paths, rudder_deg=13.6, n=20.0, stop_time=120.0):
     return System("turning-circle", [plant], [], 0.0, stop_time)
 
 
-def _turning_circle_metrics(res):
+def _turning_circle_metrics(res, system):
     from .metrics import steady_turn
     return steady_turn(res["time"], res["plant.X"], res["plant.Y"], res["plant.u"], res["plant.r"])
 
 
-def _turning_circle_figures(res, out_dir):
+def _turning_circle_figures(res, out_dir, system):
     from .plots import plot_turning_circle
     return plot_turning_circle(res, out_dir)
+
+
+def _lane_change_system(fmu_paths, Y_step=2.0, Z_step=2.0, Z0=10.0, u_ref=2.0):
+    from auvdock_plant.trim import trim_at_speed
+    trim = trim_at_speed(u_ref)
+    x0 = trim.state(Z=Z0)
+    names = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi",
+             "n", "delta_r", "delta_sp", "delta_ss")
+    plant = Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
+                      {f"{k}_0": float(v) for k, v in zip(names, x0)})
+    ctrl = Component("controller", "resources/SmcController.fmu",
+                     fmu_connectors(fmu_paths["SmcController"]),
+                     {"u_ref": float(u_ref), "Y_ref": float(Y_step), "Z_ref": float(Z0 + Z_step)})
+    return System("lane-change", [plant, ctrl],
+                  connect_by_name(plant, ctrl) + connect_by_name(ctrl, plant), 0.0, 80.0)
+
+
+def _controller_refs(system):
+    p = system.component("controller").parameters
+    return {"u": p["u_ref"], "Y": p["Y_ref"], "Z": p["Z_ref"]}
+
+
+def _lane_change_metrics(res, system):
+    from .metrics import lane_change_metrics
+    return lane_change_metrics(res, _controller_refs(system))
+
+
+def _lane_change_figures(res, out_dir, system):
+    from .plots import plot_lane_change
+    return plot_lane_change(res, out_dir, _controller_refs(system))
 
 
 SCENARIOS = {
@@ -86,6 +118,11 @@ SCENARIOS = {
         "open-loop turning circle at 20 rps and 13.6 deg rudder, stern planes at trim",
         _turning_circle_system, ("AuvPlant",), 120.0,
         _turning_circle_metrics, _turning_circle_figures),
+    "lane-change": Scenario(
+        "lane-change",
+        "paper 5.1: u_ref = 2 m/s, lane change of 2 m in Y and 2 m in Z, SMC at 10 Hz",
+        _lane_change_system, ("AuvPlant", "SmcController"), 80.0,
+        _lane_change_metrics, _lane_change_figures),
 }
 
 

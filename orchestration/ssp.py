@@ -18,7 +18,8 @@ import numpy as np
 
 from .exceptions import SspError
 
-__all__ = ["Component", "Connection", "System", "read_ssp", "write_ssp", "unpack_ssp"]
+__all__ = ["Component", "Connection", "System", "read_ssp", "write_ssp", "unpack_ssp",
+           "connect_by_name"]
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -67,6 +68,17 @@ class System:
     def fmu_path(self, component):
         """Absolute path of a component's FMU."""
         return Path(self.root) / component.source
+
+
+def connect_by_name(source, target):
+    """Connections from every output of ``source`` to the input of ``target`` with the same name.
+
+    This is the project's wiring convention: an input is fed by the output of
+    the same name (the plant's ``psi`` feeds the controller's ``psi``).
+    """
+    outs = [n for n, (kind, _) in source.connectors.items() if kind == "output"]
+    return [Connection(source.name, n, target.name, n) for n in outs
+            if target.connectors.get(n, ("",))[0] == "input"]
 
 
 def _q(tag):

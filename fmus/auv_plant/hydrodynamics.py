@@ -10,7 +10,7 @@ import math
 import numpy as np
 
 __all__ = ["linear_damping_matrix", "quadratic_drag", "body_lift", "FINS",
-           "fin_forces", "propeller_forces"]
+           "fin_forces", "propeller_forces", "propeller_speed_for_thrust"]
 
 
 def linear_damping_matrix(p, M, U_r):
@@ -121,3 +121,16 @@ def propeller_forces(p, n, u_r):
         T = p.rho * D**4 * p.K_T0 * n * abs(n)
         Q = p.rho * D**5 * p.K_Q0 * n * abs(n)
     return np.array([(1.0 - p.thrust_deduction) * T, 0.0, 0.0, -Q, 0.0, 0.0])
+
+
+def propeller_speed_for_thrust(p, X, u_r):
+    """Inverse of :func:`propeller_forces` for the surge force: the n [rps] giving net thrust X [N]."""
+    D = p.prop_diameter
+    c = p.rho * D**4 * (1.0 - p.thrust_deduction)
+    b = p.K_T_J * p.wake_factor * u_r / D
+    # forward branch K_T0 n^2 + b n = X/c: the larger root, continuous through X = 0
+    # (a little negative thrust is had by turning slower than the zero-thrust J)
+    disc = b * b + 4.0 * p.K_T0 * X / c
+    if disc >= 0.0 and (X > 0.0 or b < 0.0):
+        return (-b + math.sqrt(disc)) / (2.0 * p.K_T0)
+    return -math.sqrt(max(-X, 0.0) / (c * p.K_T0))

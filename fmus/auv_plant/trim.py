@@ -7,7 +7,7 @@ from scipy.optimize import least_squares
 
 from .dynamics import PlantModel, state_derivative
 
-__all__ = ["TrimPoint", "trim_straight_level"]
+__all__ = ["TrimPoint", "trim_straight_level", "trim_at_speed"]
 
 
 @dataclass(frozen=True)
@@ -63,3 +63,12 @@ def trim_straight_level(n, model=None, *, u_guess=2.0):
     u, v, w, phi, theta, ds, dr = best.x
     sol = best
     return TrimPoint(n, u, v, w, phi, theta, dr, ds, float(np.linalg.norm(sol.fun)))
+
+
+def trim_at_speed(u, model=None):
+    """Straight, level trim at surge speed u [m/s]: solves for the propeller speed too."""
+    from scipy.optimize import brentq
+    model = PlantModel.from_parameters() if model is None else model
+    n = brentq(lambda n: trim_straight_level(n, model, u_guess=u).u - u, 1.0, 2.0 * model.p.n_max,
+               xtol=1e-10)
+    return trim_straight_level(n, model, u_guess=u)

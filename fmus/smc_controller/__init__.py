@@ -1,1 +1,1 @@
-"""auvdock_smc: placeholder until its issue."""
+"""auvdock_smc: the sliding-mode autopilot as plain numpy/scipy (installed from fmus/smc_controller)."""

@@ -1,0 +1,98 @@
+# auvdock_smc_fmu.py - pythonfmu shell of the sliding-mode autopilot; no control law here
+"""SmcController FMU: four-mode SMC (paper sec. 3), one update per communication step (10 Hz)."""
+from dataclasses import replace
+
+import numpy as np
+from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
+
+from auvdock_fmu_base.checked_slave import CheckedSlave
+from auvdock_plant.dynamics import STATE_NAMES
+from auvdock_smc.parameters import DEFAULT_GAINS, ModeGains
+from auvdock_smc.sliding_mode import LineReference, SlidingModeController
+
+IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
+MEASURED = STATE_NAMES[:12]
+_UNITS = dict(u="m/s", v="m/s", w="m/s", p="rad/s", q="rad/s", r="rad/s", X="m", Y="m", Z="m",
+              phi="rad", theta="rad", psi="rad")
+_COMMANDS = (("n_cmd", "1/s", "propeller speed command [rps]"),
+             ("delta_r_cmd", "rad", "rudder command"),
+             ("delta_sp_cmd", "rad", "port stern-plane command, (delta_s + delta_rol)/2"),
+             ("delta_ss_cmd", "rad", "starboard stern-plane command, (delta_s - delta_rol)/2"))
+_SURFACES = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
+_MODES = {0: "setpoint tracking (lane change): line along +X at Y_ref, Z_ref, speed u_ref"}
+
+
+class SmcController(CheckedSlave):
+    """REMUS 100 autopilot: regular-form sliding-mode control in four decoupled modes."""
+
+    author = "auvdock"
+    description = ("Sliding-mode autopilot (regular form by QR, boundary layer), inputs wired by name "
+                   "to the AuvPlant outputs; NED earth frame, body frame, SI units, rad, rps")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=80.0, step_size=0.1)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._ctrl = None
+        self._cmd = np.zeros(4)
+        self._s = dict.fromkeys((m for m, _ in _SURFACES), 0.0)
+        for name in MEASURED:
+            setattr(self, name, 0.0)
+            self.add_variable(name, causality=IN, unit=_UNITS[name],
+                              description=f"measured {name} (feed from the plant output {name})")
+        self.u_ref, self.Y_ref, self.Z_ref = DEFAULT_GAINS.u_design, 0.0, 0.0
+        self.add_variable("u_ref", causality=IN, unit="m/s", vmin=-3.0, vmax=3.0,
+                          description="surge speed reference")
+        self.add_variable("Y_ref", causality=IN, unit="m", description="east offset of the line, NED")
+        self.add_variable("Z_ref", causality=IN, unit="m", description="depth of the line, NED")
+        for i, (name, unit, text) in enumerate(_COMMANDS):
+            self.add_variable(name, causality=OUT, unit=unit, description=f"{text}, within the limits",
+                              getter=lambda i=i: self._cmd[i])
+        for mode, unit in _SURFACES:
+            self.add_variable(f"s_{mode}", causality=OUT, unit=unit,
+                              description=f"sliding variable of the {mode} mode",
+                              getter=lambda m=mode: self._s[m])
+        self.mode = 0
+        self.add_variable("mode", "Integer", causality=PAR, vmin=0, vmax=0,
+                          variability=Fmi2Variability.fixed,
+                          description="0: " + _MODES[0] + " (1, homing and docking, comes later)")
+        g = DEFAULT_GAINS
+        for name, text, unit, lo, hi in (
+                ("u_design", "design speed of the linearisation", "m/s", 0.5, 2.6),
+                ("e_max", "cross-track errors enter s clipped to this", "m", 0.1, 50.0),
+                ("e_int", "integrals run only inside this error band", "m", 0.0, 10.0)):
+            setattr(self, name, getattr(g, name))
+            self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
+        for mode, _ in _SURFACES:
+            mg = g.mode(mode)
+            for k, pole in enumerate(mg.poles):
+                setattr(self, f"{mode}_pole{k + 1}", pole)
+                self.add_variable(f"{mode}_pole{k + 1}", causality=PAR, unit="1/s", vmin=-10.0,
+                                  vmax=10.0, description=f"sliding-dynamics pole {k + 1} of the {mode} mode")
+            for attr, text, unit in (("lam", "reaching rate (Phi = -lam)", "1/s"),
+                                     ("r", "switching gain, eq. 3.12", None),
+                                     ("phi", "boundary-layer half-width", None)):
+                setattr(self, f"{mode}_{attr}", getattr(mg, attr))
+                self.add_variable(f"{mode}_{attr}", causality=PAR, unit=unit, vmin=0.0, vmax=100.0,
+                                  description=f"{text} of the {mode} mode")
+
+    def _gains(self):
+        g = replace(DEFAULT_GAINS, u_design=self.u_design, e_max=self.e_max, e_int=self.e_int)
+        for mode, _ in _SURFACES:
+            mg = g.mode(mode)
+            poles = tuple(getattr(self, f"{mode}_pole{k + 1}") for k in range(len(mg.poles)))
+            g = replace(g, **{mode: ModeGains(poles, getattr(self, f"{mode}_lam"),
+                                              getattr(self, f"{mode}_r"),
+                                              getattr(self, f"{mode}_phi"), mg.integral)})
+        return g
+
+    def initialize(self, start_time):
+        for mode, _ in _SURFACES:
+            if getattr(self, f"{mode}_phi") <= 0.0:
+                raise ValueError(f"{mode}_phi must be > 0")
+        self._ctrl = SlidingModeController(self._gains())
+        self._cmd = self._ctrl.applied.copy()
+
+    def advance(self, t, h):
+        y = np.array([getattr(self, name) for name in MEASURED], dtype=float)
+        cmd, s = self._ctrl.update(y, LineReference(self.u_ref, self.Y_ref, self.Z_ref), h)
+        self._cmd, self._s = cmd, s

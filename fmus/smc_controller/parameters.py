@@ -1,0 +1,65 @@
+# parameters.py - gains of the sliding-mode controller, with the reasoning behind each
+"""Design constants of the SMC (paper sec. 3 and 5); SI units, rad, rad/s.
+
+Per mode: the poles of the sliding dynamics A11_bar (reduced-order pole
+placement), the reaching rate lam (Phi = -lam, eq. 3.11), the switching gain r
+(eq. 3.12, in units of s_dot) and the boundary-layer half-width phi (in units
+of s).  Inside the layer the switching term is linear, r s / phi, so the
+reaching dynamics there are s_dot = -(lam + r/phi) s.
+"""
+from dataclasses import dataclass, field, replace
+import math
+
+__all__ = ["ModeGains", "SmcGains", "DEFAULT_GAINS"]
+
+
+@dataclass(frozen=True)
+class ModeGains:
+    """Gains of one mode."""
+
+    poles: tuple     # sliding poles [1/s]: one per unmatched state (n - 1, plus 1 with integral)
+    lam: float       # reaching rate, Phi = -lam [1/s]
+    r: float         # switching gain [units of s per s]
+    phi: float       # boundary-layer half-width [units of s]
+    integral: bool = False   # augment the mode with the integral of its tracked error
+
+
+@dataclass(frozen=True)
+class SmcGains:
+    """All modes, plus the design point and the guards on large errors."""
+
+    u_design: float = 2.0          # design speed [m/s], the paper's lane change (sec. 5.1)
+    # Surge: s = (u - u_ref) + S_zeta int(u - u_ref) [m/s]; the 1 s propeller
+    # lag sets how fast it may be.
+    surge: ModeGains = ModeGains((-0.2,), 0.4, 0.05, 0.05, True)
+    # Dive: s = q + S_theta (theta - theta_eq) + S_Z e_Z + S_zeta int(e_Z) [rad/s].
+    # Poles about 3 s: a 2 m depth change in about 15 s, well inside the
+    # +-30 deg planes; the integral (slowest pole) removes the steady offset a
+    # wrong buoyancy, lift or added mass would leave inside the boundary layer.
+    dive: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 0.3, 0.2, True)
+    # Steer: s = r + S_psi (psi - psi_eq) + S_Y e_Y + S_zeta int(e_Y) [rad/s].
+    steer: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 0.3, 0.2, True)
+    # Roll: s = p + S_phi phi [rad/s]; the roll mode must be faster than the
+    # others, it keeps the dive and steer modes decoupled.
+    roll: ModeGains = ModeGains((-1.0,), 2.0, 0.3, 0.15)
+    # Cross-track errors enter the surfaces clipped to +-e_max: beyond it the
+    # vehicle approaches its line at a fixed angle (about atan(S_Y e_max /
+    # S_psi)), which keeps the commands out of long saturation.
+    e_max: float = 1.0             # [m]
+    # The integral states integrate only while the tracked error is inside
+    # this band (m for positions; the surge uses a tenth of it, in m/s), so a
+    # lane change does not wind them up and overshoot.
+    e_int: float = 0.25
+    # The propeller's 1 s lag would let the fin drag of a manoeuvre slow the
+    # vehicle before the thrust catches up; the command leads it so that the
+    # speed responds as a lag of T_prop_closed (a faster value chatters).
+    T_prop_closed: float = 0.3            # [s]
+    fin_max: float = math.radians(30.0)   # paper sec. 5
+    n_max: float = 20.0                   # paper sec. 5 [rps]
+
+    def mode(self, name):
+        """The ModeGains of mode ``name``."""
+        return getattr(self, name)
+
+
+DEFAULT_GAINS = SmcGains()

@@ -1,0 +1,253 @@
+# sliding_mode.py - the four-mode sliding-mode autopilot (paper sec. 3.2, eq. 3.11)
+"""Sliding-mode control of REMUS in the four decoupled modes of Table 3.
+
+For each mode the error vector e (in the mode's states) gives s = S e, and the
+control makes
+
+    s_dot = -lam s - r sat(s / phi)                          (eq. 3.11, Phi = -lam)
+
+using the *nominal nonlinear plant model* for the known terms: the rates
+nu_dot(x, delta) come from the plant's own ``state_derivative`` at the
+measured state and the estimated actuator positions, and the control
+effectiveness from the linearised B scaled with u^2 (fin lift goes with u^2).
+This is eq. 3.11 written in the mode's original coordinates: since T_r is
+orthogonal, S2 B2 = S B and A_s1 x1 + A_ss s + S2 f_m + S1 f_u = S x_dot.
+The three fin modes share one 3x3 solve, so their cross-couplings in the
+known model are cancelled too; what the model gets wrong is left to the
+switching term.
+
+Angles tracked: the dive and steer modes use theta - theta_eq and psi -
+psi_eq, where theta_eq and psi_eq are the pitch and heading at which the
+measured velocity (with its sideslip v and heave w) runs parallel to the line.
+They equal theta and psi of Table 3 when v = w = 0; with them the known w and v
+no longer leave a steady depth or cross-track offset on the surface.
+
+Saturation: the commands are clipped at +-30 deg and +-20 rps.  While clipped
+the sliding condition cannot hold; there is no integrator to wind up, and the
+cross-track errors enter s clipped at +-e_max, so a large offset is approached
+at a bounded intercept angle instead of by a long saturated turn.  Once the
+commands leave the limits, s returns to its layer at the rate lam.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from auvdock_plant.actuators import actuator_rates
+from auvdock_plant.dynamics import PlantModel, state_derivative
+from auvdock_plant.hydrodynamics import propeller_forces, propeller_speed_for_thrust
+from auvdock_plant.integration import integrate_fixed
+from auvdock_plant.kinematics import ssa
+from auvdock_plant.trim import trim_at_speed
+
+from .design import (CONTROL_INPUTS, MODES, RIGID_STATES, linearize, mode_model,
+                     sliding_surface, with_integral)
+from .parameters import DEFAULT_GAINS
+
+__all__ = ["LineReference", "SlidingModeController", "rigid_body_linearization",
+           "boundary_sat"]
+
+_I = {name: i for i, name in enumerate(RIGID_STATES)}
+
+
+def boundary_sat(x):
+    """sat(x) = x for |x| <= 1, sign(x) beyond (the boundary-layer switching function)."""
+    return min(max(x, -1.0), 1.0)
+
+
+def _actuators_from_controls(c):
+    """[n, delta_s, delta_r, delta_rol] -> plant actuators [n, delta_r, delta_sp, delta_ss]."""
+    n, ds, dr, drol = c
+    return np.array([n, dr, 0.5 * (ds + drol), 0.5 * (ds - drol)])
+
+
+def rigid_body_linearization(model, trim):
+    """A (12x12), B (12x4) of the rigid-body plant at a trim, inputs [n, delta_s, delta_r, delta_rol].
+
+    The actuators are taken at their commanded positions (the lags are left
+    out of the design and checked in the analysis).
+    """
+    x0 = trim.state()[:12]
+    c0 = np.array([trim.n, 2.0 * trim.delta_s, trim.delta_r, 0.0])
+
+    def f(x, c):
+        act = _actuators_from_controls(c)
+        return state_derivative(0.0, np.r_[x, act], np.r_[act, 0.0, 0.0, 0.0], model)[:12]
+    return linearize(f, x0, c0)
+
+
+@dataclass(frozen=True)
+class LineReference:
+    """Setpoint tracking (mode 0): surge speed and a straight line along +X (north).
+
+    u_ref [m/s]; Y_ref, Z_ref [m, NED]: the line's east offset and depth.
+    """
+
+    u_ref: float
+    Y_ref: float
+    Z_ref: float
+
+
+class SlidingModeController:
+    """The autopilot's SMC: design at construction, one :meth:`update` per control step.
+
+    Parameters
+    ----------
+    gains : SmcGains
+    model : PlantModel, optional
+        The nominal model used for the equivalent control and the design
+        (default: nominal REMUS 100).
+    """
+
+    def __init__(self, gains=DEFAULT_GAINS, model=None):
+        self.gains = gains
+        self.model = model or PlantModel.from_parameters()
+        self.trim = trim_at_speed(gains.u_design, self.model)
+        self.A, self.B = rigid_body_linearization(self.model, self.trim)
+        self.surfaces = {}
+        for mode in MODES:
+            A_m, B_m = mode_model(self.A, self.B, mode)
+            if gains.mode(mode.name).integral:
+                A_m, B_m = with_integral(A_m, B_m, mode)
+            self.surfaces[mode.name] = sliding_surface(
+                A_m, B_m, gains.mode(mode.name).poles, rate_index=mode.states.index(mode.rate))
+        fin_cols = [CONTROL_INPUTS.index(k) for k in ("delta_s", "delta_r", "delta_rol")]
+        # fin effectiveness per u^2, at the design speed
+        self._B_fin = self.B[:6, fin_cols] / gains.u_design**2
+        trim_act = _actuators_from_controls([self.trim.n, 2 * self.trim.delta_s,
+                                             self.trim.delta_r, 0.0])
+        self.reset(trim_act)
+
+    def reset(self, actuators):
+        """Start with the actuators at ``actuators`` = [n, delta_r, delta_sp, delta_ss]."""
+        self.actuators = np.array(actuators, dtype=float)   # estimate at the current time
+        self.applied = self.actuators.copy()                # command the plant uses now
+        self.integrals = {m.name: 0.0 for m in MODES}       # int(e_tracked) dt per mode
+
+    def _propagate(self, h):
+        # the plant's own servo model, run on the command it is being given
+        def f(t, a):
+            return actuator_rates(self.model.p, self.applied, a)
+        self.actuators = integrate_fixed(f, 0.0, self.actuators, h, 0.01)
+
+    def errors(self, y, ref):
+        """Per mode: the error vector e (ordered as the mode's states, plus the
+        integral state where the mode has one) and the known part of e_dot.
+
+        Pitch and heading errors are taken from theta_eq and psi_eq, the
+        attitude at which the measured velocity (u, v, w) runs parallel to the
+        line; positions from the line, clipped to +-e_max; psi wrapped.
+
+        Parameters
+        ----------
+        y : array_like (12,)  measured [u v w p q r X Y Z phi theta psi]
+        ref : LineReference
+
+        Returns
+        -------
+        dict
+            mode -> (e, e_dot_known, tracked).  e_dot_known holds the
+            kinematic entries of e_dot and 0 for the body velocities (those
+            come from the model), tracked is the error the integral integrates.
+        """
+        u, v, w, p, q, r = y[0:6]
+        phi, theta, psi = y[9], y[10], y[11]
+        sphi, cphi, sth, cth = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
+        spsi, cpsi = math.sin(psi), math.cos(psi)
+        emax = self.gains.e_max
+        theta_eq = math.atan2(v * sphi + w * cphi, u)
+        psi_eq = math.atan2(-(v * cphi - w * sphi), u * cth + (v * sphi + w * cphi) * sth)
+        ez, ey = y[8] - ref.Z_ref, y[7] - ref.Y_ref
+        # (error, known rate) per state; the kinematic rates are exact, J(eta) nu
+        table = {
+            "u": (u - ref.u_ref, 0.0),
+            "p": (p, 0.0), "q": (q, 0.0), "r": (r, 0.0),
+            "phi": (phi, p + (q * sphi + r * cphi) * math.tan(theta)),
+            # theta_eq, psi_eq vary slowly; their rates are left to the switching term
+            "theta": (theta - theta_eq, q * cphi - r * sphi),
+            "psi": (ssa(psi - psi_eq), (q * sphi + r * cphi) / cth),
+            "Z": (min(max(ez, -emax), emax),
+                  (-sth * u + cth * sphi * v + cth * cphi * w) if abs(ez) < emax else 0.0),
+            "Y": (min(max(ey, -emax), emax),
+                  (spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v
+                   + (-cpsi * sphi + sth * spsi * cphi) * w) if abs(ey) < emax else 0.0),
+        }
+        result = {}
+        for mode in MODES:
+            e = [table[k][0] for k in mode.states]
+            de = [table[k][1] for k in mode.states]
+            tracked = table[mode.tracked][0]
+            if self.gains.mode(mode.name).integral:
+                e, de = e + [self.integrals[mode.name]], de + [tracked]
+            result[mode.name] = (np.array(e), np.array(de), tracked)
+        return result
+
+    def update(self, y, ref, h):
+        """One control step from the measured state y at t_k; returns (commands, s).
+
+        commands = [n_cmd, delta_r_cmd, delta_sp_cmd, delta_ss_cmd] (rps, rad),
+        already within the limits; s = {mode: value}.  The commands act from
+        t_{k+1} (one step of delay, the Jacobi coupling); the actuator estimate
+        is advanced on that assumption.
+        """
+        y = np.asarray(y, dtype=float)
+        g, p = self.gains, self.model.p
+        act = self.actuators
+        nu_dot = state_derivative(0.0, np.r_[y, act], np.r_[act, 0.0, 0.0, 0.0], self.model)[:6]
+        err = self.errors(y, ref)
+        S = {m: self.surfaces[m].S[0] for m in err}
+        s = {m: float(S[m] @ err[m][0]) for m in err}
+        s_dot_des = {m: -g.mode(m).lam * s[m] - g.mode(m).r * boundary_sat(s[m] / g.mode(m).phi)
+                     for m in s}
+        # s_dot = S . e_dot: the body-velocity entries come from the model,
+        # nu_dot0 + B (delta - delta_est); the others are known kinematics
+        dyn = {m.name: [(j, _I[k]) for j, k in enumerate(m.states) if _I[k] < 6] for m in MODES}
+        s_dot_free = {m: float(S[m] @ err[m][1]) + sum(S[m][j] * nu_dot[i] for j, i in dyn[m])
+                      for m in err}
+
+        u = y[0]
+        # fin modes: one 3x3 solve in [delta_s, delta_r, delta_rol]
+        names = ("dive", "steer", "roll")
+        B_fin = self._B_fin * max(u, 0.5 * g.u_design) ** 2
+        G = np.array([sum(S[m][j] * B_fin[i] for j, i in dyn[m]) for m in names])
+        rhs = np.array([s_dot_des[m] - s_dot_free[m] for m in names])
+        d_s, d_r, d_rol = np.linalg.solve(G, rhs)
+        ds = act[2] + act[3] + d_s
+        drol = act[2] - act[3] + d_rol
+        dr = act[1] + d_r
+
+        # surge, after the fins so that their drag at the new angles is known:
+        # u_dot = u_dot0 + M^-1_00 (X_T(n) - X_T(n_est)), solved for n; then the
+        # known first-order propeller lag T_prop is sped up to T_prop_closed by a
+        # lead on the command (bounded by the +-20 rps limit and the rate limit)
+        act_new = act.copy()
+        act_new[1:] = (dr, 0.5 * (ds + drol), 0.5 * (ds - drol))
+        u_dot0 = state_derivative(0.0, np.r_[y, act_new], np.r_[act_new, 0.0, 0.0, 0.0],
+                                  self.model)[0]
+        X_est = propeller_forces(p, act[0], u)[0]
+        X_new = X_est + (s_dot_des["surge"] - s_dot_free["surge"] + nu_dot[0] - u_dot0) \
+            / self.model.M_inv[0, 0]
+        n_req = propeller_speed_for_thrust(p, X_new, u)
+        lead = (1.0 - math.exp(-h / g.T_prop_closed)) / (1.0 - math.exp(-h / p.T_prop))
+        n_cmd = act[0] + lead * (n_req - act[0])
+
+        # limits: the stern-plane sum (depth) has priority over the difference (roll)
+        fmax = g.fin_max
+        clipped = {"surge": abs(n_cmd) > g.n_max, "dive": abs(ds) > 2 * fmax,
+                   "steer": abs(dr) > fmax}
+        ds = min(max(ds, -2 * fmax), 2 * fmax)
+        room = 2 * fmax - abs(ds)
+        clipped["roll"] = abs(drol) > room
+        drol = min(max(drol, -room), room)
+        cmd = np.array([min(max(n_cmd, -g.n_max), g.n_max), min(max(dr, -fmax), fmax),
+                        0.5 * (ds + drol), 0.5 * (ds - drol)])
+
+        # conditional integration (anti-windup): integrate only near the
+        # target and never while the mode's command is clipped
+        for m in err:
+            band = g.e_int * (0.1 if m == "surge" else 1.0)
+            if g.mode(m).integral and not clipped[m] and abs(err[m][2]) < band:
+                self.integrals[m] += h * err[m][2]
+        self._propagate(h)
+        self.applied = cmd
+        return cmd, s
