@@ -10,7 +10,7 @@ import numpy as np  # noqa: E402
 
 from .metrics import fit_circle  # noqa: E402
 
-__all__ = ["plot_turning_circle"]
+__all__ = ["plot_turning_circle", "plot_lane_change"]
 
 
 def plot_turning_circle(res, out_dir, instance="plant"):
@@ -61,3 +61,90 @@ def plot_turning_circle(res, out_dir, instance="plant"):
     fig.savefig(states, dpi=110)
     plt.close(fig)
     return [track, states]
+
+
+def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
+    """Paper Figs. 7-10: errors, inputs, sliding variables, and the mode II state on its plane.
+
+    Parameters
+    ----------
+    refs : dict
+        ``u``, ``Y``, ``Z`` references [m/s, m].
+    """
+    from auvdock_smc.sliding_mode import SlidingModeController
+    out_dir = Path(out_dir)
+    t = res.time
+    P = lambda v: res[f"{plant}.{v}"]  # noqa: E731
+    C = lambda v: res[f"{ctrl}.{v}"]  # noqa: E731
+    files = []
+
+    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    ax[0].plot(t, P("u") - refs["u"])
+    ax[0].set_ylabel("e_u [m/s]")
+    ax[1].plot(t, P("Y") - refs["Y"])
+    ax[1].set_ylabel("e_Y [m]")
+    ax[2].plot(t, P("Z") - refs["Z"])
+    ax[2].set_ylabel("e_Z [m]")
+    ax[2].set_xlabel("time [s]")
+    for a in ax:
+        a.grid(True)
+    ax[0].set_title("Errors during the lane change (cf. paper Fig. 7)")
+    fig.tight_layout()
+    files.append(out_dir / "errors.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(4, 1, figsize=(8, 8.5), sharex=True)
+    ax[0].plot(t, C("n_cmd"), label="command")
+    ax[0].plot(t, P("n"), "--", label="actual")
+    ax[0].set_ylabel("propeller [rps]")
+    ax[0].legend()
+    ax[1].plot(t, np.degrees(C("delta_sp_cmd") - C("delta_ss_cmd")))
+    ax[1].set_ylabel("δ_rol = δ_sp − δ_ss [deg]")
+    ax[2].plot(t, np.degrees(C("delta_sp_cmd") + C("delta_ss_cmd")))
+    ax[2].set_ylabel("δ_s = δ_sp + δ_ss [deg]")
+    ax[3].plot(t, np.degrees(C("delta_r_cmd")))
+    ax[3].set_ylabel("δ_r [deg]")
+    ax[3].set_xlabel("time [s]")
+    for a in ax:
+        a.grid(True)
+    ax[0].set_title("Inputs during the lane change (cf. paper Fig. 8)")
+    fig.tight_layout()
+    files.append(out_dir / "inputs.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
+    for a, (m, unit) in zip(ax, (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"),
+                                 ("roll", "rad/s"))):
+        a.plot(t, C(f"s_{m}"))
+        a.set_ylabel(f"s_{m} [{unit}]")
+        a.grid(True)
+    ax[-1].set_xlabel("time [s]")
+    ax[0].set_title("Sliding variables of the four modes (cf. paper Fig. 9)")
+    fig.tight_layout()
+    files.append(out_dir / "sliding_surfaces.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+
+    # Fig. 10: the dive-mode state (theta - theta_eq, e_Z, q) and its sliding plane
+    ctl = SlidingModeController()
+    S = ctl.surfaces["dive"].S[0]     # [q, theta, Z, zeta]
+    theta_eq = np.arctan2(P("v") * np.sin(P("phi")) + P("w") * np.cos(P("phi")), P("u"))
+    # the surface sees e_Z clipped to +-e_max (see sliding_mode)
+    th, q = P("theta") - theta_eq, P("q")
+    ez = np.clip(P("Z") - refs["Z"], -ctl.gains.e_max, ctl.gains.e_max)
+    fig = plt.figure(figsize=(7.5, 6))
+    ax3 = fig.add_subplot(projection="3d")
+    ax3.plot(th, ez, q, lw=1.2, label="state")
+    g1, g2 = np.meshgrid(np.linspace(th.min(), th.max(), 10), np.linspace(ez.min(), ez.max(), 10))
+    ax3.plot_surface(g1, g2, -(S[1] * g1 + S[2] * g2), alpha=0.25, color="tab:orange")
+    ax3.set_xlabel("θ − θ_eq [rad]")
+    ax3.set_ylabel("e_Z, clipped [m]")
+    ax3.set_zlabel("q [rad/s]")
+    ax3.set_title("Dive mode on its sliding plane s = 0 (integral state at 0; cf. Fig. 10)")
+    fig.tight_layout()
+    files.append(out_dir / "dive_sliding_plane.png")
+    fig.savefig(files[-1], dpi=110)
+    plt.close(fig)
+    return files
