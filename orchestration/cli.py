@@ -1,5 +1,5 @@
 # cli.py - the auvdock command line: argparse and dispatch to the library
-"""auvdock build | run | validate."""
+"""auvdock build | run | analyse | validate."""
 import argparse
 import json
 from pathlib import Path
@@ -66,6 +66,36 @@ def _cmd_run(args):
     return 0
 
 
+def _gain_override(text):
+    key, sep, value = text.partition("=")
+    mode, dot, attr = key.partition(".")
+    if not sep or not dot:
+        raise argparse.ArgumentTypeError(f"expected MODE.ATTR=VALUE, got {text!r}")
+    try:
+        numbers = tuple(float(v) for v in value.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{value!r} is not a number list") from None
+    return mode, attr, numbers
+
+
+def _cmd_analyse(args):
+    from dataclasses import replace
+    from .analysis import format_report, sliding_mode_report
+    from auvdock_smc.parameters import DEFAULT_GAINS
+    gains = DEFAULT_GAINS
+    for mode, attr, numbers in args.set:
+        mg = gains.mode(mode)
+        value = numbers if attr == "poles" else numbers[0]
+        gains = replace(gains, **{mode: replace(mg, **{attr: value})})
+    report = sliding_mode_report(gains, h=args.step, uncertainty=args.uncertainty)
+    print(format_report(report))
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(report, indent=2))
+        print(f"wrote {args.out}")
+    return 0 if report["passed"] else 1
+
+
 def _cmd_validate(args):
     from fmpy.validation import validate_fmu
     problems = 0
@@ -95,6 +125,14 @@ def main(argv=None):
                    default=[], help="override a parameter or input start value, e.g. "
                                     "plant.delta_r_cmd=0.5236 (SI units, rad)")
     r.set_defaults(fn=_cmd_run)
+    a = sub.add_parser("analyse", help="python-control report on the SMC design (exit 1 if a check fails)")
+    a.add_argument("--out", help="also write the report as JSON here")
+    a.add_argument("--step", type=float, default=0.1, help="control step [s] (default 0.1)")
+    a.add_argument("--uncertainty", type=float, default=0.2,
+                   help="declared relative uncertainty of each coefficient group (default 0.2)")
+    a.add_argument("--set", metavar="MODE.ATTR=VALUE", type=_gain_override, action="append",
+                   default=[], help="override a gain, e.g. dive.poles=-0.3,-0.4,-0.5 or roll.lam=3")
+    a.set_defaults(fn=_cmd_analyse)
     v = sub.add_parser("validate", help="fmpy validation of FMU files")
     v.add_argument("fmus", nargs="+")
     v.set_defaults(fn=_cmd_validate)

@@ -6,6 +6,15 @@ placement), the reaching rate lam (Phi = -lam, eq. 3.11), the switching gain r
 (eq. 3.12, in units of s_dot) and the boundary-layer half-width phi (in units
 of s).  Inside the layer the switching term is linear, r s / phi, so the
 reaching dynamics there are s_dot = -(lam + r/phi) s.
+
+How the numbers were chosen:
+* r is 1.2 x the eq. 3.12 minimum for +-20 % on the added-mass, damping,
+  lift and thrust groups over the lane-change envelope (``auvdock analyse``
+  computes it: surge 0.09, dive 0.90, steer 1.09, roll 0.68);
+* phi then follows from the layer gain r/phi, which sets the loop bandwidth
+  lam + r/phi: 1.4 (surge, under the 1 s propeller lag), 3 (dive, steer) and
+  4 1/s (roll).  At 10 Hz with one step of delay the discrete loops keep
+  |z| < 0.98; a layer 20x thinner makes the commands chatter (tested).
 """
 from dataclasses import dataclass, field, replace
 import math
@@ -31,17 +40,17 @@ class SmcGains:
     u_design: float = 2.0          # design speed [m/s], the paper's lane change (sec. 5.1)
     # Surge: s = (u - u_ref) + S_zeta int(u - u_ref) [m/s]; the 1 s propeller
     # lag sets how fast it may be.
-    surge: ModeGains = ModeGains((-0.2,), 0.4, 0.05, 0.05, True)
+    surge: ModeGains = ModeGains((-0.2,), 0.4, 0.12, 0.12, True)
     # Dive: s = q + S_theta (theta - theta_eq) + S_Z e_Z + S_zeta int(e_Z) [rad/s].
     # Poles about 3 s: a 2 m depth change in about 15 s, well inside the
     # +-30 deg planes; the integral (slowest pole) removes the steady offset a
     # wrong buoyancy, lift or added mass would leave inside the boundary layer.
-    dive: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 0.3, 0.2, True)
+    dive: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.1, 0.733, True)
     # Steer: s = r + S_psi (psi - psi_eq) + S_Y e_Y + S_zeta int(e_Y) [rad/s].
-    steer: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 0.3, 0.2, True)
+    steer: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.3, 0.867, True)
     # Roll: s = p + S_phi phi [rad/s]; the roll mode must be faster than the
     # others, it keeps the dive and steer modes decoupled.
-    roll: ModeGains = ModeGains((-1.0,), 2.0, 0.3, 0.15)
+    roll: ModeGains = ModeGains((-1.0,), 2.0, 0.85, 0.425)
     # Cross-track errors enter the surfaces clipped to +-e_max: beyond it the
     # vehicle approaches its line at a fixed angle (about atan(S_Y e_max /
     # S_psi)), which keeps the commands out of long saturation.

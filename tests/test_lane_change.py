@@ -1,0 +1,114 @@
+"""The paper's lane change (5.1) flown by the plant and controller FMUs through the master at 10 Hz."""
+import math
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+from auvdock.master import SimulationSettings, simulate
+from auvdock.metrics import lane_change_metrics, total_variation
+from auvdock.ssp import read_ssp
+from auvdock_smc.parameters import DEFAULT_GAINS
+
+REFS = {"u": 2.0, "Y": 2.0, "Z": 12.0}
+FIN_MAX = math.radians(30.0)
+
+
+def run(built, stop=80.0, **overrides):
+    res = simulate(read_ssp(built["lane-change"]),
+                   SimulationSettings(stop_time=stop, parameters=overrides))
+    refs = dict(REFS)
+    for k in ("u", "Y", "Z"):
+        refs[k] = overrides.get(f"controller.{k}_ref", refs[k])
+    return res, lane_change_metrics(res, refs)
+
+
+@pytest.fixture(scope="module")
+def nominal(built):
+    return run(built)
+
+
+def test_controller_fmu_validates_and_wires_by_name(built):
+    assert validate_fmu(str(built["SmcController"])) == []
+    md = read_model_description(str(built["SmcController"]))
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    assert {"u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi"} <= inputs
+    # commands come from the last step's inputs: no direct feed-through, no algebraic loop
+    assert all(o.dependencies == [] for o in md.outputs)
+    system = read_ssp(built["lane-change"])
+    assert {(c.start_connector == c.end_connector) for c in system.connections} == {True}
+    assert len(system.connections) == 12 + 4
+
+
+def test_lane_change_targets(nominal):
+    res, m = nominal
+    assert m["max_abs_e_Y_after_40s"] <= 0.01
+    assert m["max_abs_e_Z_after_40s"] <= 0.01
+    assert m["max_abs_e_u"] <= 0.02
+    assert m["overshoot_Y"] <= 0.10 and m["overshoot_Z"] <= 0.10
+    # it did move: the lane change is done within 30 s
+    t = res.time
+    assert abs(res["plant.Y"][t >= 30][0] - 2.0) < 0.05
+
+
+def test_commands_within_limits(nominal):
+    res, _ = nominal
+    assert np.all(np.abs(res["controller.n_cmd"]) <= 20.0 + 1e-12)
+    for c in ("delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"):
+        assert np.all(np.abs(res[f"controller.{c}"]) <= FIN_MAX + 1e-12)
+
+
+def test_sliding_variables_stay_in_their_layers_once_reached(nominal):
+    res, _ = nominal
+    for mode in ("surge", "dive", "steer", "roll"):
+        s = res[f"controller.s_{mode}"]
+        phi = DEFAULT_GAINS.mode(mode).phi
+        inside = np.abs(s) <= phi
+        first = np.argmax(inside)
+        assert inside[first], mode
+        assert np.all(inside[first:]), mode
+        assert np.abs(s[res.time >= 40]).max() < 1e-3 * phi + 1e-6   # and it settles on s = 0
+
+
+def test_boundary_layer_prevents_chattering(built, nominal):
+    """A layer 20x thinner (same r) leaves the fins chattering; the shipped one keeps them smooth."""
+    _, m = nominal
+    thin = {f"controller.{mode}_phi": DEFAULT_GAINS.mode(mode).phi / 20
+            for mode in ("dive", "steer", "roll")}
+    res_thin, m_thin = run(built, stop=40.0, **thin)
+    for c in ("delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"):
+        smooth = m[f"total_variation_{c}"]
+        assert smooth < 2.0                     # rad over 80 s: a few deflections, no chatter
+        assert m_thin[f"total_variation_{c}"] > 10 * smooth
+
+
+@pytest.mark.parametrize("scale", [0.8, 1.2])
+def test_robust_to_20_percent_model_error(built, scale):
+    """Plant coefficients all off by the same +-20 %; the controller keeps its nominal model."""
+    over = {f"plant.scale_{g}": scale for g in ("added_mass", "damping", "lift", "thrust")}
+    _, m = run(built, **over)
+    assert m["max_abs_e_Y_after_40s"] <= 0.03
+    assert m["max_abs_e_Z_after_40s"] <= 0.03
+
+
+def test_saturation_recovers_without_overshoot(built):
+    """A 15 m lane change with e_max = 5 m holds the rudder at its limit for seconds, then recovers."""
+    res, m = run(built, stop=100.0, **{"controller.Y_ref": 15.0, "controller.e_max": 5.0})
+    saturated = np.abs(res["controller.delta_r_cmd"]) >= FIN_MAX - 1e-9
+    assert saturated.sum() * 0.1 >= 1.0          # at least a second at +-30 deg
+    assert m["overshoot_Y"] <= 0.10
+    assert abs(res["plant.Y"][-1] - 15.0) < 0.01
+
+
+def test_controller_rejects_bad_parameters_without_fatal(built):
+    with pytest.raises(Exception) as err:
+        run(built, stop=1.0, **{"controller.dive_phi": 0.0})
+    assert "dive_phi" in str(err.value) and "controller" in str(err.value)
+    with pytest.raises(Exception) as err:
+        run(built, stop=1.0, **{"controller.mode": 1})
+    assert "mode" in str(err.value)
+
+
+def test_total_variation():
+    assert total_variation([0, 1, 0, 1]) == 3.0

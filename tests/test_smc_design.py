@@ -1,0 +1,107 @@
+"""The SMC design maths (regular form, surfaces) and the python-control analysis."""
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from auvdock.analysis import linearize_plant, lyapunov_bound, sliding_mode_report
+from auvdock_smc.design import MODES, mode_model, regular_form, sliding_surface, with_integral
+from auvdock_smc.parameters import DEFAULT_GAINS
+from auvdock_smc.sliding_mode import SlidingModeController, rigid_body_linearization
+
+RNG = np.random.default_rng(3)
+
+
+@pytest.fixture(scope="module")
+def ctrl():
+    return SlidingModeController()
+
+
+@pytest.fixture(scope="module")
+def report():
+    return sliding_mode_report()
+
+
+def test_regular_form_of_random_systems():
+    """T_r orthogonal, T_r B = [0; B2], and the blocks reassemble T_r A T_r^T (eqs. 3.5-3.7)."""
+    for n, m in ((3, 1), (4, 1), (5, 2)):
+        A, B = RNG.normal(size=(n, n)), RNG.normal(size=(n, m))
+        Tr, A11, A12, A21, A22, B2 = regular_form(A, B)
+        np.testing.assert_allclose(Tr @ Tr.T, np.eye(n), atol=1e-12)
+        np.testing.assert_allclose((Tr @ B)[:n - m], 0, atol=1e-12)
+        np.testing.assert_allclose(np.block([[A11, A12], [A21, A22]]), Tr @ A @ Tr.T, atol=1e-12)
+        assert abs(np.linalg.det(B2)) > 1e-9
+
+
+def test_surface_places_the_sliding_poles():
+    A, B = RNG.normal(size=(4, 4)), RNG.normal(size=(4, 1))
+    d = sliding_surface(A, B, (-0.5, -1.0, -2.0), rate_index=0)
+    assert sorted(np.linalg.eigvals(d.A11_bar).real) == pytest.approx([-2.0, -1.0, -0.5])
+    assert d.S[0, 0] == pytest.approx(1.0)
+    # on s = 0 the full closed loop with the equivalent control has those poles plus -k
+    k = 3.0
+    K = np.linalg.solve(d.S @ B, d.S @ A + k * d.S)
+    assert sorted(np.linalg.eigvals(A - B @ K).real) == pytest.approx([-3.0, -2.0, -1.0, -0.5])
+
+
+def test_python_control_linearisation_matches_the_controllers(ctrl):
+    sys_full, _ = linearize_plant(ctrl.model, DEFAULT_GAINS.u_design)
+    # two finite-difference schemes with different steps: they agree to O(step)
+    np.testing.assert_allclose(np.asarray(sys_full.A), ctrl.A, atol=1e-4)
+    np.testing.assert_allclose(np.asarray(sys_full.B), ctrl.B, atol=1e-4)
+
+
+def test_control_law_equals_eq_3_11_in_regular_form(ctrl):
+    """(S B)^-1 (S x_dot_known) in original coordinates equals eq. 3.11's pieces in T_r coordinates."""
+    for mode in MODES[1:3]:
+        A, B = with_integral(*mode_model(ctrl.A, ctrl.B, mode), mode)
+        d = ctrl.surfaces[mode.name]
+        Tr, A11, A12, A21, A22, B2 = regular_form(A, B)
+        S1, S2 = d.S1, d.S2
+        x = RNG.normal(size=A.shape[0])
+        z = Tr @ x
+        n1 = A11.shape[0]
+        x1, x2 = z[:n1], z[n1:]
+        s = S1 @ x1 + S2 @ x2
+        Kx = np.linalg.solve(S2, S1)
+        As1 = S1 @ A11 + S2 @ A21 - S1 @ A12 @ Kx - S2 @ A22 @ Kx
+        Ass = S1 @ A12 @ np.linalg.inv(S2) + S2 @ A22 @ np.linalg.inv(S2)
+        k = 2.0
+        u_eq_paper = -np.linalg.solve(S2 @ B2, As1 @ x1 + Ass @ s + k * s)
+        u_eq_here = -np.linalg.solve(d.S @ B, d.S @ A @ x + k * d.S @ x)
+        np.testing.assert_allclose(u_eq_paper, u_eq_here, rtol=1e-9, atol=1e-12)
+
+
+def test_report_passes_for_shipped_gains(report):
+    assert report["passed"]
+    for name, m in report["modes"].items():
+        assert all(m["checks"].values()), name
+        assert sorted(m["sliding_eigenvalues"]) == pytest.approx(sorted(DEFAULT_GAINS.mode(name).poles))
+        assert m["discrete_spectral_radius"] < 0.99
+    assert report["implemented_loop_spectral_radius"] < 0.99
+
+
+def test_lyapunov_bound_is_a_solution():
+    A = np.array([[-0.4, 0.1], [0.0, -0.3]])
+    eta, P = lyapunov_bound(A)
+    np.testing.assert_allclose(P @ A + A.T @ P, -np.eye(2), atol=1e-12)
+    assert 0 < eta < 0.4
+
+
+def test_report_fails_for_an_unstable_surface():
+    bad = replace(DEFAULT_GAINS, dive=replace(DEFAULT_GAINS.dive, poles=(0.2, -0.4, -0.45)))
+    rep = sliding_mode_report(bad)
+    assert not rep["passed"]
+    assert not rep["modes"]["dive"]["checks"]["sliding_stable"]
+    assert rep["modes"]["steer"]["checks"]["sliding_stable"]
+
+
+def test_analyse_cli_exit_codes(tmp_path):
+    ok = subprocess.run([sys.executable, "-m", "auvdock", "analyse", "--out", str(tmp_path / "r.json")],
+                        capture_output=True, text=True)
+    assert ok.returncode == 0 and "PASSED" in ok.stdout and (tmp_path / "r.json").exists()
+    bad = subprocess.run([sys.executable, "-m", "auvdock", "analyse", "--set", "steer.poles=0.3,-0.4,-0.45"],
+                         capture_output=True, text=True)
+    assert bad.returncode == 1 and "FAILED" in bad.stdout
