@@ -63,6 +63,21 @@ def plot_turning_circle(res, out_dir, instance="plant"):
     return [track, states]
 
 
+def _stacked(t, series, ylabels, title, path):
+    """One column of time plots sharing the time axis; returns the PNG path."""
+    fig, ax = plt.subplots(len(series), 1, figsize=(8, 2.1 * len(series) + 0.6), sharex=True)
+    for a, y, label in zip(ax, series, ylabels):
+        a.plot(t, y)
+        a.set_ylabel(label)
+        a.grid(True)
+    ax[-1].set_xlabel("time [s]")
+    ax[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
     """Paper Figs. 7-10: errors, inputs, sliding variables, and the mode II state on its plane.
 
@@ -78,21 +93,9 @@ def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
     C = lambda v: res[f"{ctrl}.{v}"]  # noqa: E731
     files = []
 
-    fig, ax = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
-    ax[0].plot(t, P("u") - refs["u"])
-    ax[0].set_ylabel("e_u [m/s]")
-    ax[1].plot(t, P("Y") - refs["Y"])
-    ax[1].set_ylabel("e_Y [m]")
-    ax[2].plot(t, P("Z") - refs["Z"])
-    ax[2].set_ylabel("e_Z [m]")
-    ax[2].set_xlabel("time [s]")
-    for a in ax:
-        a.grid(True)
-    ax[0].set_title("Errors during the lane change (cf. paper Fig. 7)")
-    fig.tight_layout()
-    files.append(out_dir / "errors.png")
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    files.append(_stacked(t, [P("u") - refs["u"], P("Y") - refs["Y"], P("Z") - refs["Z"]],
+                          ["e_u [m/s]", "e_Y [m]", "e_Z [m]"],
+                          "Errors during the lane change (cf. paper Fig. 7)", out_dir / "errors.png"))
 
     fig, ax = plt.subplots(4, 1, figsize=(8, 8.5), sharex=True)
     ax[0].plot(t, C("n_cmd"), label="command")
@@ -114,18 +117,10 @@ def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
     fig.savefig(files[-1], dpi=110)
     plt.close(fig)
 
-    fig, ax = plt.subplots(4, 1, figsize=(8, 8), sharex=True)
-    for a, (m, unit) in zip(ax, (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"),
-                                 ("roll", "rad/s"))):
-        a.plot(t, C(f"s_{m}"))
-        a.set_ylabel(f"s_{m} [{unit}]")
-        a.grid(True)
-    ax[-1].set_xlabel("time [s]")
-    ax[0].set_title("Sliding variables of the four modes (cf. paper Fig. 9)")
-    fig.tight_layout()
-    files.append(out_dir / "sliding_surfaces.png")
-    fig.savefig(files[-1], dpi=110)
-    plt.close(fig)
+    modes = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
+    files.append(_stacked(t, [C(f"s_{m}") for m, _ in modes], [f"s_{m} [{u}]" for m, u in modes],
+                          "Sliding variables of the four modes (cf. paper Fig. 9)",
+                          out_dir / "sliding_surfaces.png"))
 
     # Fig. 10: the dive-mode state (theta - theta_eq, e_Z, q) and its sliding plane
     ctl = SlidingModeController()
