@@ -35,6 +35,8 @@ FMUS = {
                         ("auvdock_plant", "auvdock_fmu_base")),
     "SmcController": FmuSpec("SmcController", "auvdock_smc", "auvdock_smc_fmu.py",
                              ("auvdock_smc", "auvdock_plant", "auvdock_fmu_base")),
+    "Launcher": FmuSpec("Launcher", "auvdock_launcher", "auvdock_launcher_fmu.py",
+                        ("auvdock_launcher", "auvdock_fmu_base")),
 }
 
 

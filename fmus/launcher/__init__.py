@@ -1,1 +1,1 @@
-"""auvdock_launcher: placeholder until its issue."""
+"""auvdock_launcher: the launcher (docking cage) motion and the ocean current, plain numpy (installed from fmus/launcher)."""

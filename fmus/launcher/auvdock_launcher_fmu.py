@@ -1,0 +1,90 @@
+# auvdock_launcher_fmu.py - pythonfmu shell of the launcher and ocean-current model
+"""Launcher FMU: the moving docking point and the water velocity at the vehicle."""
+import math
+
+from pythonfmu import DefaultExperiment, Fmi2Causality
+
+from auvdock_fmu_base.checked_slave import CheckedSlave
+from auvdock_launcher.current import CurrentField, water_velocity
+from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
+
+IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
+
+# parameter name -> (field of LauncherMotion/CurrentField, unit, range, description)
+_MOTION = {
+    "launcher_X0": ("X0", "m", (-1e6, 1e6), "docking point at t0, north, NED"),
+    "launcher_Y0": ("Y0", "m", (-1e6, 1e6), "docking point at t0, east, NED"),
+    "launcher_Z0": ("Z0", "m", (0.0, 1.1e4), "mean depth of the docking point, NED"),
+    "drift_vx": ("vx", "m/s", (-5.0, 5.0), "horizontal drift velocity of the launcher, north"),
+    "drift_vy": ("vy", "m/s", (-5.0, 5.0), "horizontal drift velocity of the launcher, east"),
+    "heave_amplitude": ("heave_amplitude", "m", (0.0, 5.0),
+                        "heave amplitude (paper: 0.25 m; JAMSTEC measured 0.15 m under 2.2 m ship heave)"),
+    "heave_period": ("heave_period", "s", (0.5, 60.0), "heave period (paper: 7 s)"),
+    "heave_phase": ("heave_phase", "rad", (-2 * math.pi, 2 * math.pi), "heave phase at t0"),
+    "docking_heading": ("psi", "rad", (-2 * math.pi, 2 * math.pi),
+                        "heading of the docking axis: the AUV enters moving along it, NED"),
+}
+_CURRENT = {
+    "current_north": ("current_x", "m/s", (-5.0, 5.0), "uniform ocean current toward north, NED"),
+    "current_east": ("current_y", "m/s", (-5.0, 5.0), "uniform ocean current toward east, NED"),
+    "current_down": ("current_z", "m/s", (-5.0, 5.0), "uniform ocean current downward, NED"),
+    "wave_amplitude": ("wave_amplitude", "m", (0.0, 10.0),
+                       "regular wave amplitude for the orbital velocity (0: no wave)"),
+    "wave_period": ("wave_period", "s", (1.0, 30.0), "regular wave period"),
+    "wave_direction": ("wave_direction", "rad", (-2 * math.pi, 2 * math.pi),
+                       "direction the wave travels toward, NED"),
+}
+_OUTPUTS = (("launcher_X", "m", "docking point, north, NED"),
+            ("launcher_Y", "m", "docking point, east, NED"),
+            ("launcher_Z", "m", "docking point, depth, NED"),
+            ("launcher_vx", "m/s", "docking-point velocity, north"),
+            ("launcher_vy", "m/s", "docking-point velocity, east"),
+            ("launcher_vz", "m/s", "docking-point velocity, down"),
+            ("launcher_psi", "rad", "heading of the docking axis, NED"),
+            ("current_x", "m/s", "water velocity at the vehicle, north (feeds the plant)"),
+            ("current_y", "m/s", "water velocity at the vehicle, east (feeds the plant)"),
+            ("current_z", "m/s", "water velocity at the vehicle, down (feeds the plant)"))
+
+
+class Launcher(CheckedSlave):
+    """Mother-ship launcher: drifting, heaving docking point, and the current at the AUV."""
+
+    author = "auvdock"
+    description = ("Launcher docking point (constant drift + sinusoidal heave) and ocean current "
+                   "(uniform + optional wave orbital velocity); NED earth frame, SI units, rad")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.1)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self._out = dict.fromkeys((n for n, _, _ in _OUTPUTS), 0.0)
+        self._motion, self._field = LauncherMotion(), CurrentField()
+        for name, text in (("X", "north"), ("Y", "east"), ("Z", "depth")):
+            setattr(self, name, 0.0)
+            self.add_variable(name, causality=IN, unit="m",
+                              description=f"vehicle position, {text}, NED (from the plant output {name})")
+        for name, unit, text in _OUTPUTS:
+            deps = list(_MOTION) if name.startswith("launcher") else list(_CURRENT) + ["X", "Y", "Z"]
+            self.add_variable(name, causality=OUT, unit=unit, description=text, depends_on=deps,
+                              getter=lambda n=name: self._out[n])
+        defaults = {**{k: getattr(LauncherMotion(), f) for k, (f, *_) in _MOTION.items()},
+                    **{k: getattr(CurrentField(), f) for k, (f, *_) in _CURRENT.items()}}
+        for table in (_MOTION, _CURRENT):
+            for name, (_, unit, (lo, hi), text) in table.items():
+                setattr(self, name, float(defaults[name]))
+                self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
+
+    def _evaluate(self, t):
+        p, v = docking_point(self._motion, t), docking_velocity(self._motion, t)
+        c = water_velocity(self._field, t, self.X, self.Y, self.Z)
+        self._out.update(launcher_X=p[0], launcher_Y=p[1], launcher_Z=p[2], launcher_vx=v[0],
+                         launcher_vy=v[1], launcher_vz=v[2], launcher_psi=self._motion.psi,
+                         current_x=c[0], current_y=c[1], current_z=c[2])
+
+    def initialize(self, start_time):
+        self._motion = LauncherMotion(**{f: getattr(self, k) for k, (f, *_) in _MOTION.items()},
+                                      t0=start_time)
+        self._field = CurrentField(**{f: getattr(self, k) for k, (f, *_) in _CURRENT.items()})
+        self._evaluate(start_time)
+
+    def advance(self, t, h):
+        self._evaluate(t + h)

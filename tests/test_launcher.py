@@ -1,0 +1,70 @@
+"""The launcher FMU through the master: drift, heave, docking axis, current and wave orbital velocity."""
+import math
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from auvdock.master import SimulationSettings, simulate
+from auvdock.scenarios import fmu_connectors
+from auvdock.ssp import Component, System, read_ssp, write_ssp
+
+
+def run_launcher(built, tmp_path, stop=21.0, **params):
+    comp = Component("launcher", "resources/Launcher.fmu", fmu_connectors(built["Launcher"]), params)
+    path = write_ssp(System("launcher-only", [comp], [], 0.0, stop), tmp_path / "l.ssp",
+                     {"resources/Launcher.fmu": built["Launcher"]})
+    return simulate(read_ssp(path), SimulationSettings())
+
+
+def test_validates(built):
+    assert validate_fmu(str(built["Launcher"])) == []
+
+
+def test_drift_and_heave_match_the_paper_defaults(built, tmp_path):
+    """7 s, 0.25 m heave about Z0 and a constant drift, checked against the closed form."""
+    res = run_launcher(built, tmp_path, launcher_X0=10.0, launcher_Z0=20.0, drift_vy=0.2,
+                       docking_heading=math.pi)
+    t = res.time
+    np.testing.assert_allclose(res["launcher.launcher_X"], 10.0, atol=1e-12)
+    np.testing.assert_allclose(res["launcher.launcher_Y"], 0.2 * t, atol=1e-12)
+    np.testing.assert_allclose(res["launcher.launcher_Z"], 20.0 + 0.25 * np.sin(2 * np.pi * t / 7.0),
+                               atol=1e-12)
+    np.testing.assert_allclose(res["launcher.launcher_vz"],
+                               0.25 * 2 * np.pi / 7.0 * np.cos(2 * np.pi * t / 7.0), atol=1e-12)
+    # the recorded heave itself has 0.25 m amplitude and a 7 s period
+    z = res["launcher.launcher_Z"] - 20.0
+    assert z.max() == pytest.approx(0.25, abs=2e-3) and z.min() == pytest.approx(-0.25, abs=2e-3)
+    peaks = t[1:-1][(z[1:-1] > z[:-2]) & (z[1:-1] >= z[2:])]
+    assert len(peaks) == 3 and np.diff(peaks) == pytest.approx(7.0, abs=0.11)
+    np.testing.assert_allclose(res["launcher.launcher_psi"], math.pi)
+    # velocity is the derivative of position (central differences, O(h^2))
+    dz = np.gradient(res["launcher.launcher_Z"], t)
+    assert np.abs(dz[1:-1] - res["launcher.launcher_vz"][1:-1]).max() < 2e-3
+
+
+def test_uniform_current_passes_through(built, tmp_path):
+    res = run_launcher(built, tmp_path, stop=1.0, current_east=-0.1414, current_down=-0.1414)
+    np.testing.assert_allclose(res["launcher.current_y"], -0.1414)
+    np.testing.assert_allclose(res["launcher.current_z"], -0.1414)
+    np.testing.assert_allclose(res["launcher.current_x"], 0.0)
+
+
+def test_wave_orbital_velocity_decays_with_depth(built, tmp_path):
+    """Airy deep-water wave: speed a*omega*exp(-kZ), k = omega^2 / g, circular orbits."""
+    a, T = 0.5, 7.0
+    omega = 2 * math.pi / T
+    k = omega ** 2 / 9.81
+    speeds = {}
+    for Z in (5.0, 15.0):
+        res = run_launcher(built, tmp_path, stop=14.0, wave_amplitude=a, wave_period=T, Z=Z)
+        sp = np.hypot(res["launcher.current_x"], res["launcher.current_z"])
+        np.testing.assert_allclose(sp, a * omega * math.exp(-k * Z), rtol=1e-9)   # circular
+        speeds[Z] = sp.mean()
+    assert speeds[15.0] / speeds[5.0] == pytest.approx(math.exp(-k * 10.0), rel=1e-9)
+
+
+def test_bad_parameter_is_discarded(built, tmp_path):
+    with pytest.raises(Exception) as err:
+        run_launcher(built, tmp_path, stop=1.0, heave_period=0.0)
+    assert "heave_period" in str(err.value) and "launcher" in str(err.value)
