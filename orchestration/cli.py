@@ -1,5 +1,5 @@
 # cli.py - the auvdock command line: argparse and dispatch to the library
-"""auvdock build | run | analyse | validate."""
+"""auvdock build | run | analyse | paths | validate."""
 import argparse
 import json
 from pathlib import Path
@@ -96,6 +96,18 @@ def _cmd_analyse(args):
     return 0 if report["passed"] else 1
 
 
+def _cmd_paths(args):
+    from .planning import planning_report
+    rows, files = planning_report(args.out)
+    print(f"{'goal (x, y, hdg)':>22} {'SQP [m]':>9} {'Dubins [m]':>10} {'ratio':>7} {'R_min':>6} {'t [s]':>6}")
+    for r in rows:
+        print(f"{str(tuple(r['goal'])):>22} {r['sqp_length_m']:9.2f} {r['dubins_m']:10.2f} "
+              f"{r['ratio']:7.4f} {r['min_radius_m']:6.2f} {r['plan_time_s']:6.2f}")
+    for f in files:
+        print(f"wrote {f}")
+    return 0 if all(r["feasible"] and r["ratio"] >= 1 - 1e-6 for r in rows) else 1
+
+
 def _cmd_validate(args):
     from fmpy.validation import validate_fmu
     problems = 0
@@ -133,6 +145,9 @@ def main(argv=None):
     a.add_argument("--set", metavar="MODE.ATTR=VALUE", type=_gain_override, action="append",
                    default=[], help="override a gain, e.g. dive.poles=-0.3,-0.4,-0.5 or roll.lam=3")
     a.set_defaults(fn=_cmd_analyse)
+    pa = sub.add_parser("paths", help="homing-path figures (paper Figs. 3, 4, 13) and SQP vs Dubins")
+    pa.add_argument("--out", default="out/paths", help="output folder (default: out/paths)")
+    pa.set_defaults(fn=_cmd_paths)
     v = sub.add_parser("validate", help="fmpy validation of FMU files")
     v.add_argument("fmus", nargs="+")
     v.set_defaults(fn=_cmd_validate)

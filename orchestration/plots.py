@@ -10,7 +10,7 @@ import numpy as np  # noqa: E402
 
 from .metrics import fit_circle  # noqa: E402
 
-__all__ = ["plot_turning_circle", "plot_lane_change"]
+__all__ = ["plot_turning_circle", "plot_lane_change", "plot_homing_candidates", "plot_judgement"]
 
 
 def plot_turning_circle(res, out_dir, instance="plant"):
@@ -143,3 +143,62 @@ def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
     fig.savefig(files[-1], dpi=110)
     plt.close(fig)
     return files
+
+
+def plot_homing_candidates(paths, rho, out_dir):
+    """Paper Figs. 3-4: candidate cubic paths and their radius of curvature against rho."""
+    out_dir = Path(out_dir)
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
+    for name, path in paths.items():
+        pts = path.sample(400)
+        label = f"{name}: L = {path.length:.2f} m, R_min = {path.min_radius:.2f} m"
+        ax[0].plot(pts[:, 1], pts[:, 0], label=label)
+        s = np.linspace(0, 1, len(pts))
+        ax[1].plot(s, np.minimum(path.radius_profile(400), 60.0), label=name)
+    ax[0].set_xlabel("Y east [m]")
+    ax[0].set_ylabel("X north [m]")
+    ax[0].set_aspect("equal", adjustable="datalim")
+    ax[0].legend(fontsize=8)
+    ax[0].set_title("Homing path candidates (cf. paper Fig. 3)")
+    ax[1].axhline(rho, color="k", ls="--", lw=1, label=f"{rho:g} m limit")
+    ax[1].set_xlabel("path parameter τ")
+    ax[1].set_ylabel("radius of curvature [m] (clipped at 60)")
+    ax[1].set_title("Radius of curvature along the paths (cf. Fig. 4)")
+    ax[1].legend(fontsize=8)
+    for a in ax:
+        a.grid(True)
+    fig.tight_layout()
+    path = out_dir / "homing_candidates.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]
+
+
+def plot_judgement(cases, rho, out_dir):
+    """Paper Fig. 13: the two rho-circles through P1 and the target, their tangents, the direction."""
+    out_dir = Path(out_dir)
+    fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 5))
+    ang = np.linspace(0, 2 * np.pi, 200)
+    for ax, (name, (p, d, t, j)) in zip(np.atleast_1d(axes), cases.items()):
+        p, d, t = (np.asarray(v, float)[[0, 1]] for v in (p, d, t))
+        for c in j.centres:
+            ax.plot(c[1] + rho * np.sin(ang), c[0] + rho * np.cos(ang), "k:", lw=0.8)
+        for tan in j.tangents:
+            ax.plot([p[1], p[1] + 14 * tan[1]], [p[0], p[0] + 14 * tan[0]], "g--", lw=1)
+        dn = d / np.linalg.norm(d)
+        ax.annotate("", xy=(p[1] + 6 * dn[1], p[0] + 6 * dn[0]), xytext=(p[1], p[0]),
+                    arrowprops=dict(arrowstyle="->", color="tab:red", lw=2))
+        ax.plot(p[1], p[0], "bo", label="P1 (AUV)")
+        ax.plot(t[1], t[0], "ks", label="target")
+        ax.set_title(f"docking {name} (angle {np.degrees(j.angle):.0f}°, "
+                     f"cone ±{np.degrees(j.half_angle):.0f}°)")
+        ax.set_xlabel("Y east [m]")
+        ax.set_ylabel("X north [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out_dir / "failure_judgement.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return [path]

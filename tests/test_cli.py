@@ -40,3 +40,12 @@ def test_run_failure_is_reported_with_component_and_time(tmp_path):
     """A stop time that is not on the 0.1 s grid is refused before anything runs."""
     proc = auvdock("run", "turning-circle", "--out", str(tmp_path), "--stop-time", "1.05")
     assert proc.returncode == 2 and "error:" in proc.stderr and "whole number" in proc.stderr
+
+
+def test_paths_command_writes_figures_and_comparison(tmp_path):
+    proc = auvdock("paths", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads((tmp_path / "dubins_comparison.json").read_text())
+    assert all(1.0 - 1e-6 <= r["ratio"] <= 1.10 and r["min_radius_m"] >= 6.0 * (1 - 1e-3) for r in rows)
+    for png in ("homing_candidates.png", "failure_judgement.png"):
+        assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
