@@ -44,8 +44,8 @@ from .design import (CONTROL_INPUTS, MODES, RIGID_STATES, linearize, mode_model,
                      sliding_surface, with_integral)
 from .parameters import DEFAULT_GAINS
 
-__all__ = ["LineReference", "SlidingModeController", "rigid_body_linearization",
-           "boundary_sat"]
+__all__ = ["TrackReference", "LineReference", "SlidingModeController",
+           "rigid_body_linearization", "boundary_sat"]
 
 _I = {name: i for i, name in enumerate(RIGID_STATES)}
 
@@ -77,15 +77,34 @@ def rigid_body_linearization(model, trim):
 
 
 @dataclass(frozen=True)
-class LineReference:
-    """Setpoint tracking (mode 0): surge speed and a straight line along +X (north).
+class TrackReference:
+    """What the SMC tracks: a reference point moving along a path, and a speed.
 
-    u_ref [m/s]; Y_ref, Z_ref [m, NED]: the line's east offset and depth.
+    Attributes
+    ----------
+    u_ref : float          surge speed [m/s]
+    point : tuple          reference point (X, Y, Z) [m, NED], the closest point of the path
+    psi, gamma : float     path heading and climb angle there [rad] (gamma > 0 climbs)
+    psi_rate, gamma_rate : float   their rates as the point moves along a curved path [rad/s]
+    velocity, acceleration, jerk : tuple
+        motion of the path itself [m/s, m/s^2, m/s^3, NED], e.g. a drifting,
+        heaving launcher; zero for a fixed path
     """
 
     u_ref: float
-    Y_ref: float
-    Z_ref: float
+    point: tuple
+    psi: float = 0.0
+    gamma: float = 0.0
+    psi_rate: float = 0.0
+    gamma_rate: float = 0.0
+    velocity: tuple = (0.0, 0.0, 0.0)
+    acceleration: tuple = (0.0, 0.0, 0.0)
+    jerk: tuple = (0.0, 0.0, 0.0)
+
+
+def LineReference(u_ref, Y_ref, Z_ref):
+    """Setpoint tracking (mode 0): speed u_ref and the line along +X (north) at Y_ref, Z_ref [m, NED]."""
+    return TrackReference(u_ref, (0.0, Y_ref, Z_ref))
 
 
 class SlidingModeController:
@@ -141,7 +160,7 @@ class SlidingModeController:
         Parameters
         ----------
         y : array_like (12,)  measured [u v w p q r X Y Z phi theta psi]
-        ref : LineReference
+        ref : TrackReference
 
         Returns
         -------
@@ -157,20 +176,42 @@ class SlidingModeController:
         emax = self.gains.e_max
         theta_eq = math.atan2(v * sphi + w * cphi, u)
         psi_eq = math.atan2(-(v * cphi - w * sphi), u * cth + (v * sphi + w * cphi) * sth)
-        ez, ey = y[8] - ref.Z_ref, y[7] - ref.Y_ref
-        # (error, known rate) per state; the kinematic rates are exact, J(eta) nu
+        # NED velocity J(eta) nu, exact
+        X_dot = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
+        Y_dot = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w
+        Z_dot = -sth * u + cth * sphi * v + cth * cphi * w
+        U_h = max(math.hypot(X_dot, Y_dot), 0.3)
+        U = max(math.sqrt(X_dot**2 + Y_dot**2 + Z_dot**2), 0.3)
+        # path frame: horizontal normal n = (-sin psi_p, cos psi_p); errors and their rates
+        sp, cp = math.sin(ref.psi), math.cos(ref.psi)
+        vr, ar, jr = ref.velocity, ref.acceleration, ref.jerk
+        ey = -sp * (y[6] - ref.point[0]) + cp * (y[7] - ref.point[1])
+        ey_dot = -sp * (X_dot - vr[0]) + cp * (Y_dot - vr[1])
+        ez = y[8] - ref.point[2]
+        ez_dot = Z_dot - vr[2]
+        # the heading and pitch that make the error rates zero, and their rates
+        vn, an, jn = (-sp * vr[0] + cp * vr[1], -sp * ar[0] + cp * ar[1], -sp * jr[0] + cp * jr[1])
+        cs = min(max(vn / U_h, -0.9), 0.9)
+        psi_d = ref.psi + math.asin(cs) + psi_eq
+        k_psi = 1.0 / (U_h * math.sqrt(1.0 - cs * cs))
+        r_d = ref.psi_rate + an * k_psi
+        r_d_dot = jn * k_psi
+        sg = min(max(math.sin(ref.gamma) - vr[2] / U, -0.9), 0.9)
+        theta_d = math.asin(sg) + theta_eq
+        k_th = 1.0 / (U * math.sqrt(1.0 - sg * sg))
+        q_d = ref.gamma_rate - ar[2] * k_th
+        q_d_dot = -jr[2] * k_th
+        e_z, e_y = min(max(ez, -emax), emax), min(max(ey, -emax), emax)
+        # (error, known part of its rate) per state; the body rates' own derivatives
+        # come from the model, so only the reference's is known here
         table = {
             "u": (u - ref.u_ref, 0.0),
-            "p": (p, 0.0), "q": (q, 0.0), "r": (r, 0.0),
+            "p": (p, 0.0), "q": (q - q_d, -q_d_dot), "r": (r - r_d, -r_d_dot),
             "phi": (phi, p + (q * sphi + r * cphi) * math.tan(theta)),
-            # theta_eq, psi_eq vary slowly; their rates are left to the switching term
-            "theta": (theta - theta_eq, q * cphi - r * sphi),
-            "psi": (ssa(psi - psi_eq), (q * sphi + r * cphi) / cth),
-            "Z": (min(max(ez, -emax), emax),
-                  (-sth * u + cth * sphi * v + cth * cphi * w) if abs(ez) < emax else 0.0),
-            "Y": (min(max(ey, -emax), emax),
-                  (spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v
-                   + (-cpsi * sphi + sth * spsi * cphi) * w) if abs(ey) < emax else 0.0),
+            "theta": (theta - theta_d, q * cphi - r * sphi - q_d),
+            "psi": (ssa(psi - psi_d), (q * sphi + r * cphi) / cth - r_d),
+            "Z": (e_z, ez_dot if abs(ez) < emax else 0.0),
+            "Y": (e_y, ey_dot if abs(ey) < emax else 0.0),
         }
         result = {}
         for mode in MODES:
