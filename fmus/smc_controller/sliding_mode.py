@@ -37,7 +37,7 @@ from auvdock_plant.actuators import actuator_rates
 from auvdock_plant.dynamics import PlantModel, state_derivative
 from auvdock_plant.hydrodynamics import propeller_forces, propeller_speed_for_thrust
 from auvdock_plant.integration import integrate_fixed
-from auvdock_plant.kinematics import ssa
+from auvdock_plant.kinematics import rotation_zyx, ssa
 from auvdock_plant.trim import trim_at_speed
 
 from .design import (CONTROL_INPUTS, MODES, RIGID_STATES, linearize, mode_model,
@@ -223,18 +223,21 @@ class SlidingModeController:
             result[mode.name] = (np.array(e), np.array(de), tracked)
         return result
 
-    def update(self, y, ref, h):
+    def update(self, y, ref, h, current=(0.0, 0.0, 0.0)):
         """One control step from the measured state y at t_k; returns (commands, s).
 
         commands = [n_cmd, delta_r_cmd, delta_sp_cmd, delta_ss_cmd] (rps, rad),
         already within the limits; s = {mode: value}.  The commands act from
         t_{k+1} (one step of delay, the Jacobi coupling); the actuator estimate
-        is advanced on that assumption.
+        is advanced on that assumption.  ``current`` is the measured ocean
+        current [m/s, NED] (e.g. from a DVL); the model's hydrodynamics use the
+        velocity relative to it.
         """
         y = np.asarray(y, dtype=float)
+        c = np.asarray(current, dtype=float)
         g, p = self.gains, self.model.p
         act = self.actuators
-        nu_dot = state_derivative(0.0, np.r_[y, act], np.r_[act, 0.0, 0.0, 0.0], self.model)[:6]
+        nu_dot = state_derivative(0.0, np.r_[y, act], np.r_[act, c], self.model)[:6]
         err = self.errors(y, ref)
         S = {m: self.surfaces[m].S[0] for m in err}
         s = {m: float(S[m] @ err[m][0]) for m in err}
@@ -246,7 +249,8 @@ class SlidingModeController:
         s_dot_free = {m: float(S[m] @ err[m][1]) + sum(S[m][j] * nu_dot[i] for j, i in dyn[m])
                       for m in err}
 
-        u = y[0]
+        # the propeller and the fins see the water: surge relative to the current
+        u = y[0] - (rotation_zyx(y[9], y[10], y[11]).T @ c)[0]
         # fin modes: one 3x3 solve in [delta_s, delta_r, delta_rol]
         names = ("dive", "steer", "roll")
         B_fin = self._B_fin * max(u, 0.5 * g.u_design) ** 2
@@ -263,8 +267,7 @@ class SlidingModeController:
         # lead on the command (bounded by the +-20 rps limit and the rate limit)
         act_new = act.copy()
         act_new[1:] = (dr, 0.5 * (ds + drol), 0.5 * (ds - drol))
-        u_dot0 = state_derivative(0.0, np.r_[y, act_new], np.r_[act_new, 0.0, 0.0, 0.0],
-                                  self.model)[0]
+        u_dot0 = state_derivative(0.0, np.r_[y, act_new], np.r_[act_new, c], self.model)[0]
         X_est = propeller_forces(p, act[0], u)[0]
         X_new = X_est + (s_dot_des["surge"] - s_dot_free["surge"] + nu_dot[0] - u_dot0) \
             / self.model.M_inv[0, 0]
