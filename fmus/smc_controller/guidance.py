@@ -1,0 +1,245 @@
+# guidance.py - homing and two-stage docking to a moving launcher (paper secs. 4 and 6)
+"""The autopilot's guidance: which reference the SMC tracks, phase by phase.
+
+Phases (the ``phase`` output of the controller FMU)::
+
+    0 setpoint   1 homing   2 docking stage 1   3 docking stage 2   4 docked   5 retry
+
+* Homing (4.1): one SQP cubic path to the point ``homing_offset`` (10 m) in
+  front of the launcher on its docking axis.
+* Stage 1 (4.2.1, Fig. 5): plan to the stage-2 entry point (``stage2_offset``,
+  5 m, in front), predict where the launcher will be after the tracking time
+  T = L / u, re-plan to that, and repeat until the path's end moves less than
+  ``replan_tol``.  Before planning, the failure judgement (sec. 6) is made; if
+  docking is not possible a retry path is flown to ``retry_offset`` in front
+  of the launcher (a go-around) and stage 1 starts again.
+* Stage 2 (4.2.2): no path; the SMC tracks the docking axis through the
+  docking point in real time, its drift and heave fed forward (the heave
+  amplitude and period are taken as known, as in the paper's simulation).
+* Docked: the nose reaches the docking point's plane within ``capture_radius``
+  of the axis, heading and pitch within ``align_tol`` of the axis; a nose that
+  arrives outside these is a failed docking and starts a retry.
+"""
+from dataclasses import dataclass, field
+from enum import IntEnum
+import math
+
+import numpy as np
+
+from .docking_judgement import docking_possible
+from .homing_path import plan_homing_path, unit_vector
+from .sliding_mode import TrackReference
+
+__all__ = ["Phase", "GuidanceParams", "LauncherState", "PathFollower", "DockingGuidance"]
+
+
+class Phase(IntEnum):
+    """Guidance phases, as reported by the controller's ``phase`` output."""
+
+    SETPOINT = 0
+    HOMING = 1
+    STAGE1 = 2
+    STAGE2 = 3
+    DOCKED = 4
+    RETRY = 5
+
+
+@dataclass(frozen=True)
+class GuidanceParams:
+    """Constants of the homing and docking guidance (SI units, rad)."""
+
+    rho: float = 6.0               # minimum radius of curvature [m] (paper)
+    u_home: float = 2.0            # homing speed [m/s]
+    u_dock: float = 2.0            # docking speed [m/s]
+    homing_offset: float = 10.0    # homing ends this far in front of the launcher [m] (paper)
+    stage2_offset: float = 5.0     # stage 2 starts this far in front [m] (paper)
+    retry_offset: float = 30.0     # a go-around aims this far in front [m]
+    replan_tol: float = 0.01       # stage-1 prediction converged [m]
+    max_replans: int = 20
+    heave_amplitude: float = 0.25  # known heave [m] (paper 5.2)
+    heave_period: float = 7.0      # [s]
+    nose_offset: float = 0.665     # nose ahead of the CB [m] (REMUS length / 2)
+    capture_radius: float = 0.10   # docked: nose within this of the axis [m]
+    align_tol: float = math.radians(10.0)   # docked: heading and pitch error [rad]
+
+
+@dataclass
+class LauncherState:
+    """The launcher inputs: docking point, its velocity [NED] and the docking-axis heading."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    psi: float
+
+    @property
+    def axis(self):
+        """Unit vector along the docking axis (the AUV enters moving along it)."""
+        return unit_vector(self.psi)
+
+
+class PathFollower:
+    """Closest point, tangent and turn rates on a planned cubic path."""
+
+    def __init__(self, path, samples_per_segment=1500):
+        self.path = path
+        self.n = samples_per_segment
+        self.points = path.sample(samples_per_segment)
+        self.end = self.points[-1]
+
+    def _deriv(self, idx):
+        k, i = divmod(idx, self.n)
+        k = min(k, len(self.path.segments) - 1)
+        tau = i / (self.n - 1)
+        a, b, c, _ = self.path.segments[k]
+        return 3 * a * tau**2 + 2 * b * tau + c, 6 * a * tau + 2 * b
+
+    def closest(self, p):
+        """(index, point, distance) of the closest sample to p."""
+        d = np.linalg.norm(self.points - p, axis=1)
+        i = int(np.argmin(d))
+        return i, self.points[i], float(d[i])
+
+    def reference(self, p, speed, u_ref):
+        """TrackReference at the closest point, with the path's heading and climb rates."""
+        i, point, dist = self.closest(p)
+        d1, d2 = self._deriv(i)
+        h2 = d1[0] ** 2 + d1[1] ** 2
+        psi = math.atan2(d1[1], d1[0])
+        gamma = math.atan2(-d1[2], math.sqrt(h2))
+        tau_dot = speed / max(np.linalg.norm(d1), 1e-9)
+        psi_rate = (d1[0] * d2[1] - d1[1] * d2[0]) / max(h2, 1e-12) * tau_dot
+        n1 = float(d1 @ d1)
+        gamma_rate = (-(d2[2] * h2 - d1[2] * (d1[0] * d2[0] + d1[1] * d2[1])) /
+                      (max(n1, 1e-12) * math.sqrt(max(h2, 1e-12)))) * tau_dot
+        ref = TrackReference(u_ref, tuple(point), psi, gamma, psi_rate, gamma_rate)
+        return ref, dist, i >= len(self.points) - 2
+
+
+@dataclass
+class GuidanceLog:
+    """What the guidance reports besides the reference."""
+
+    phase: Phase = Phase.HOMING
+    docked: bool = False
+    path_error: float = 0.0
+    replans: list = field(default_factory=list)     # iterations of each stage-1 prediction
+    attempts: int = 0
+    judgement_failures: int = 0
+    lateral_offset_at_docking: float = math.nan
+
+
+class DockingGuidance:
+    """Homing, two-stage docking and retries; one :meth:`reference` call per control step."""
+
+    def __init__(self, params=GuidanceParams(), start_phase=Phase.HOMING):
+        self.p = params
+        self.log = GuidanceLog(phase=start_phase)
+        self.follower = None
+        self._vz_prev = None
+        self._az = 0.0
+        self._z_mean = None
+
+    # -- launcher prediction -------------------------------------------------
+    def _observe(self, launcher, h):
+        omega = 2 * math.pi / self.p.heave_period
+        if self._vz_prev is not None:
+            self._az = (launcher.velocity[2] - self._vz_prev) / h
+        self._vz_prev = launcher.velocity[2]
+        # harmonic heave: a = -omega^2 (Z - Z_mean)
+        self._z_mean = launcher.position[2] + self._az / omega**2
+
+    def predict(self, launcher, T):
+        """Docking point after T seconds: drift extrapolated, heave taken about its mean."""
+        p = launcher.position + T * np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        p[2] = self._z_mean if self._z_mean is not None else launcher.position[2]
+        return p
+
+    # -- planning ---------------------------------------------------------------
+    def _plan(self, position, direction, target, heading_vec, segments=(1, 2)):
+        path = plan_homing_path(position, direction, target, heading_vec, self.p.rho,
+                                segments=segments)
+        self.follower = PathFollower(path)
+        return path
+
+    def _plan_stage1(self, position, direction, launcher):
+        axis, T, iters = launcher.axis, 0.0, 0
+        target = self.predict(launcher, T) - self.p.stage2_offset * axis
+        for iters in range(1, self.p.max_replans + 1):
+            path = self._plan(position, direction, target, axis, segments=(1,))
+            T = path.length / self.p.u_dock
+            new_target = self.predict(launcher, T) - self.p.stage2_offset * axis
+            moved = float(np.linalg.norm(new_target - target))
+            target = new_target
+            if moved < self.p.replan_tol:
+                break
+        self._plan(position, direction, target, axis, segments=(1,))
+        self.log.replans.append(iters)
+
+    def _start_retry(self, position, direction, launcher):
+        self.log.phase = Phase.RETRY
+        target = self.predict(launcher, 0.0) - self.p.retry_offset * launcher.axis
+        self._plan(position, direction, target, launcher.axis)
+
+    def _enter_stage1(self, position, direction, launcher):
+        self.log.attempts += 1
+        entry = self.predict(launcher, 0.0) - self.p.stage2_offset * launcher.axis
+        possible, _ = docking_possible(position, direction, entry, self.p.rho)
+        if not possible:
+            self.log.judgement_failures += 1
+            self._start_retry(position, direction, launcher)
+            return
+        self.log.phase = Phase.STAGE1
+        self._plan_stage1(position, direction, launcher)
+
+    # -- the step -----------------------------------------------------------------
+    def reference(self, y, launcher, h):
+        """The TrackReference for the SMC at this step, from the measured state y (12)."""
+        from auvdock_plant.kinematics import rotation_zyx
+        self._observe(launcher, h)
+        R = rotation_zyx(y[9], y[10], y[11])
+        pos, vel = np.asarray(y[6:9], float), R @ np.asarray(y[0:3], float)
+        speed = float(np.linalg.norm(vel))
+        direction = vel / max(speed, 1e-6)
+        phase = self.log.phase
+
+        if phase == Phase.HOMING and self.follower is None:
+            self._plan(pos, direction, self.predict(launcher, 0.0)
+                       - self.p.homing_offset * launcher.axis, launcher.axis)
+        if phase == Phase.STAGE1 and self.follower is None:
+            self._enter_stage1(pos, direction, launcher)
+
+        if self.log.phase in (Phase.HOMING, Phase.STAGE1, Phase.RETRY):
+            u_ref = self.p.u_home if self.log.phase != Phase.STAGE1 else self.p.u_dock
+            ref, dist, at_end = self.follower.reference(pos, max(speed, 0.5), u_ref)
+            self.log.path_error = dist
+            if at_end:
+                if self.log.phase == Phase.STAGE1:
+                    self.log.phase = Phase.STAGE2
+                else:                        # homing or a go-around done: dock
+                    self._enter_stage1(pos, direction, launcher)
+            return ref
+
+        # stage 2 and docked: the docking axis through the moving docking point
+        omega = 2 * math.pi / self.p.heave_period
+        L, vL, axis = launcher.position, launcher.velocity, launcher.axis
+        zc = L[2] - (self._z_mean if self._z_mean is not None else L[2])
+        acc = (0.0, 0.0, -omega**2 * zc)
+        jerk = (0.0, 0.0, -omega**2 * vL[2])
+        rel = pos - L
+        off_axis = rel - (rel @ axis) * axis
+        self.log.path_error = float(np.linalg.norm(off_axis))
+        u_ref = self.p.u_dock if self.log.phase == Phase.STAGE2 else float(vL @ axis)
+        ref = TrackReference(u_ref, tuple(L), launcher.psi, 0.0, 0.0, 0.0, tuple(vL), acc, jerk)
+        if self.log.phase == Phase.STAGE2:
+            nose = pos + self.p.nose_offset * R[:, 0]
+            if (L - nose) @ axis <= 0.0:
+                rn = nose - L
+                lateral = float(np.linalg.norm(rn - (rn @ axis) * axis))
+                heading_err = abs(math.atan2(math.sin(y[11] - launcher.psi), math.cos(y[11] - launcher.psi)))
+                self.log.lateral_offset_at_docking = lateral
+                if (lateral <= self.p.capture_radius and heading_err <= self.p.align_tol
+                        and abs(y[10]) <= self.p.align_tol):
+                    self.log.phase, self.log.docked = Phase.DOCKED, True
+                else:
+                    self._start_retry(pos, direction, launcher)
+        return ref

@@ -1,0 +1,56 @@
+"""The docking guidance's deterministic parts (the closed-loop docking is not tuned yet: see README)."""
+import math
+
+import numpy as np
+import pytest
+
+from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
+from auvdock_smc.guidance import DockingGuidance, GuidanceParams, LauncherState, PathFollower, Phase
+from auvdock_smc.homing_path import path_with_tangent_lengths, plan_homing_path
+
+
+def test_path_follower_on_a_circle_like_path():
+    """Closest point, heading and turn rate on a quarter-circle-like cubic: psi_rate = U kappa."""
+    path = plan_homing_path([0, 0, 10], [1, 0, 0], [30, 30, 10], [0, 1, 0], 6.0)
+    f = PathFollower(path)
+    i = len(f.points) // 8
+    p = f.points[i] + np.array([0.0, 0.0, 0.3])          # 0.3 m below the path
+    ref, dist, at_end = f.reference(p, 2.0, 2.0)
+    assert dist == pytest.approx(0.3, abs=1e-3) and not at_end
+    d = f.points[i + 1] - f.points[i - 1]
+    assert ref.psi == pytest.approx(math.atan2(d[1], d[0]), abs=2e-3)
+    # curvature from three neighbouring samples (Menger), times the speed
+    a, b, c = f.points[i - 5], f.points[i], f.points[i + 5]
+    kappa = 2 * np.linalg.norm(np.cross(b - a, c - b)) / (
+        np.linalg.norm(b - a) * np.linalg.norm(c - b) * np.linalg.norm(c - a))
+    assert abs(ref.psi_rate) == pytest.approx(2.0 * kappa, rel=0.02)
+    # and it turns the way the path does (+psi: from north toward east)
+    assert np.sign(ref.psi_rate) == np.sign(np.cross(b - a, c - b)[2])
+
+
+def test_stage1_prediction_converges():
+    """Re-planning on the predicted launcher position converges in a few iterations (paper Fig. 5)."""
+    g = DockingGuidance(GuidanceParams(), Phase.STAGE1)
+    lm = LauncherMotion(X0=10.0, Z0=10.0, vy=0.2)
+    L = LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.0)
+    g._observe(L, 0.1)
+    g._enter_stage1(np.array([0.0, 0.0, 10.0]), np.array([1.0, 0.0, 0.0]), L)
+    assert g.log.phase == Phase.STAGE1
+    assert 1 <= g.log.replans[-1] <= 5
+    end = g.follower.end
+    T = g.follower.path.length / g.p.u_dock
+    expected = g.predict(L, T) - g.p.stage2_offset * L.axis
+    assert np.linalg.norm(end - expected) < 2 * g.p.replan_tol
+
+
+def test_judgement_sends_a_bad_start_on_a_go_around():
+    g = DockingGuidance(GuidanceParams(), Phase.STAGE1)
+    lm = LauncherMotion(X0=8.0, Z0=10.0)
+    L = LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.0)
+    g._observe(L, 0.1)
+    # 3 m in front of the entry point but heading 80 deg off: inside a turning circle
+    g._enter_stage1(np.array([0.0, 0.0, 10.0]), np.array([math.cos(1.4), math.sin(1.4), 0.0]), L)
+    assert g.log.phase == Phase.RETRY and g.log.judgement_failures == 1
+    assert g.follower.path.success                        # the go-around path keeps the 6 m radius
+    retry_point = g.predict(L, 0.0) - g.p.retry_offset * L.axis
+    assert np.linalg.norm(g.follower.end - retry_point) < 1e-6
