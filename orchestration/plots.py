@@ -122,19 +122,19 @@ def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
                           "Sliding variables of the four modes (cf. paper Fig. 9)",
                           out_dir / "sliding_surfaces.png"))
 
-    # Fig. 10: the dive-mode state (theta - theta_eq, e_Z, q) and its sliding plane
+    # Fig. 10: the dive-mode state (flight-path angle, e_Z, q) and its sliding plane
     ctl = SlidingModeController()
     S = ctl.surfaces["dive"].S[0]     # [q, theta, Z, zeta]
-    theta_eq = np.arctan2(P("v") * np.sin(P("phi")) + P("w") * np.cos(P("phi")), P("u"))
-    # the surface sees e_Z clipped to +-e_max (see sliding_mode)
-    th, q = P("theta") - theta_eq, P("q")
+    # flight-path angle of the ground velocity; the surface sees e_Z clipped to +-e_max
+    Xd, Yd, Zd = (np.gradient(P(k), t) for k in ("X", "Y", "Z"))
+    th, q = np.arctan2(-Zd, np.hypot(Xd, Yd)), P("q")
     ez = np.clip(P("Z") - refs["Z"], -ctl.gains.e_max, ctl.gains.e_max)
     fig = plt.figure(figsize=(7.5, 6))
     ax3 = fig.add_subplot(projection="3d")
     ax3.plot(th, ez, q, lw=1.2, label="state")
     g1, g2 = np.meshgrid(np.linspace(th.min(), th.max(), 10), np.linspace(ez.min(), ez.max(), 10))
     ax3.plot_surface(g1, g2, -(S[1] * g1 + S[2] * g2), alpha=0.25, color="tab:orange")
-    ax3.set_xlabel("θ − θ_eq [rad]")
+    ax3.set_xlabel("flight-path angle γ [rad]")
     ax3.set_ylabel("e_Z, clipped [m]")
     ax3.set_zlabel("q [rad/s]")
     ax3.set_title("Dive mode on its sliding plane s = 0 (integral state at 0; cf. Fig. 10)")

@@ -26,9 +26,9 @@ class ModeSpec:
     """A decoupled control mode (paper Table 3): its states and its input.
 
     Table 3 drops the heave and sway velocities w and v; the controller
-    measures them, and its attitude errors are taken from the pitch and heading
-    at which the measured velocity runs parallel to the line (see
-    ``sliding_mode``), which feeds w and v back without adding states.
+    measures them and tracks the flight-path angle and course of the ground
+    velocity in place of theta and psi (see ``sliding_mode``), which feeds w
+    and v back without adding states.
     """
 
     name: str

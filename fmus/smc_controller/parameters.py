@@ -41,12 +41,12 @@ class SmcGains:
     # Surge: s = (u - u_ref) + S_zeta int(u - u_ref) [m/s]; the 1 s propeller
     # lag sets how fast it may be.
     surge: ModeGains = ModeGains((-0.2,), 0.4, 0.12, 0.12, True)
-    # Dive: s = q + S_theta (theta - theta_eq) + S_Z e_Z + S_zeta int(e_Z) [rad/s].
+    # Dive: s = q + S_gamma (gamma - gamma_d) + S_Z e_Z + S_zeta int(e_Z) [rad/s], gamma the flight-path angle.
     # Poles about 3 s: a 2 m depth change in about 15 s, well inside the
     # +-30 deg planes; the integral (slowest pole) removes the steady offset a
     # wrong buoyancy, lift or added mass would leave inside the boundary layer.
     dive: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.1, 0.733, True)
-    # Steer: s = r + S_psi (psi - psi_eq) + S_Y e_Y + S_zeta int(e_Y) [rad/s].
+    # Steer: s = r + S_chi (chi - chi_d) + S_Y e_Y + S_zeta int(e_Y) [rad/s], chi the course.
     steer: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.3, 0.867, True)
     # Roll: s = p + S_phi phi [rad/s]; the roll mode must be faster than the
     # others, it keeps the dive and steer modes decoupled.

@@ -16,11 +16,12 @@ The three fin modes share one 3x3 solve, so their cross-couplings in the
 known model are cancelled too; what the model gets wrong is left to the
 switching term.
 
-Angles tracked: the dive and steer modes use theta - theta_eq and psi -
-psi_eq, where theta_eq and psi_eq are the pitch and heading at which the
-measured velocity (with its sideslip v and heave w) runs parallel to the line.
-They equal theta and psi of Table 3 when v = w = 0; with them the known w and v
-no longer leave a steady depth or cross-track offset on the surface.
+Angles tracked: in the dive and steer modes Table 3's theta and psi are
+replaced by the flight-path angle gamma and the course chi of the measured
+ground velocity, the angles the position errors really turn with.  They equal
+theta and psi when v = w = 0 and there is no current; with them the sideslip,
+the angle of attack and a cross current leave no steady offset, and their
+rates (affine in nu_dot, so in the fins) enter the equivalent control exactly.
 
 Saturation: the commands are clipped at +-30 deg and +-20 rps.  While clipped
 the sliding condition cannot hold; there is no integrator to wind up, and the
@@ -153,9 +154,9 @@ class SlidingModeController:
         """Per mode: the error vector e (ordered as the mode's states, plus the
         integral state where the mode has one) and the known part of e_dot.
 
-        Pitch and heading errors are taken from theta_eq and psi_eq, the
-        attitude at which the measured velocity (u, v, w) runs parallel to the
-        line; positions from the line, clipped to +-e_max; psi wrapped.
+        The dive and steer modes use the flight-path angle and the course of
+        the measured ground velocity in place of theta and psi; positions come
+        from the path frame, clipped to +-e_max.
 
         Parameters
         ----------
@@ -174,8 +175,6 @@ class SlidingModeController:
         sphi, cphi, sth, cth = math.sin(phi), math.cos(phi), math.sin(theta), math.cos(theta)
         spsi, cpsi = math.sin(psi), math.cos(psi)
         emax = self.gains.e_max
-        theta_eq = math.atan2(v * sphi + w * cphi, u)
-        psi_eq = math.atan2(-(v * cphi - w * sphi), u * cth + (v * sphi + w * cphi) * sth)
         # NED velocity J(eta) nu, exact
         X_dot = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
         Y_dot = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w
@@ -189,38 +188,52 @@ class SlidingModeController:
         ey_dot = -sp * (X_dot - vr[0]) + cp * (Y_dot - vr[1])
         ez = y[8] - ref.point[2]
         ez_dot = Z_dot - vr[2]
-        # the heading and pitch that make the error rates zero, and their rates
+        # Course chi and flight-path angle gamma of the ground velocity: the
+        # angles the position errors really turn with (in a current they differ
+        # from psi and theta by the crab and the angle of attack).  Their rates
+        # are affine in nu_dot: d/dt(R nu) = R S(omega) nu + R nu_dot.
+        R = rotation_zyx(phi, theta, psi)
+        acc_known = R @ np.cross(y[3:6], y[0:3])
+        c_chi = np.array([-Y_dot, X_dot, 0.0]) / U_h**2
+        chi, chi_dot_known, chi_nu = math.atan2(Y_dot, X_dot), c_chi @ acc_known, c_chi @ R
+        c_gam = np.array([Z_dot * X_dot, Z_dot * Y_dot, -U_h**2]) / (U_h * U**2)
+        gam, gam_dot_known, gam_nu = math.atan2(-Z_dot, U_h), c_gam @ acc_known, c_gam @ R
+        # the course and climb that make the error rates zero, and their rates
         vn, an, jn = (-sp * vr[0] + cp * vr[1], -sp * ar[0] + cp * ar[1], -sp * jr[0] + cp * jr[1])
         cs = min(max(vn / U_h, -0.9), 0.9)
-        psi_d = ref.psi + math.asin(cs) + psi_eq
+        chi_d = ref.psi + math.asin(cs)
         k_psi = 1.0 / (U_h * math.sqrt(1.0 - cs * cs))
         r_d = ref.psi_rate + an * k_psi
         r_d_dot = jn * k_psi
         sg = min(max(math.sin(ref.gamma) - vr[2] / U, -0.9), 0.9)
-        theta_d = math.asin(sg) + theta_eq
+        gam_d = math.asin(sg)
         k_th = 1.0 / (U * math.sqrt(1.0 - sg * sg))
         q_d = ref.gamma_rate - ar[2] * k_th
         q_d_dot = -jr[2] * k_th
         e_z, e_y = min(max(ez, -emax), emax), min(max(ey, -emax), emax)
-        # (error, known part of its rate) per state; the body rates' own derivatives
-        # come from the model, so only the reference's is known here
+        zero = np.zeros(3)
+        # per state: (error, known part of its rate, coefficients of its rate on
+        # nu_dot = [u v w p q r]_dot); the model supplies nu_dot
+        unit = lambda i: np.eye(6)[i]  # noqa: E731
         table = {
-            "u": (u - ref.u_ref, 0.0),
-            "p": (p, 0.0), "q": (q - q_d, -q_d_dot), "r": (r - r_d, -r_d_dot),
-            "phi": (phi, p + (q * sphi + r * cphi) * math.tan(theta)),
-            "theta": (theta - theta_d, q * cphi - r * sphi - q_d),
-            "psi": (ssa(psi - psi_d), (q * sphi + r * cphi) / cth - r_d),
-            "Z": (e_z, ez_dot if abs(ez) < emax else 0.0),
-            "Y": (e_y, ey_dot if abs(ey) < emax else 0.0),
+            "u": (u - ref.u_ref, 0.0, unit(0)),
+            "p": (p, 0.0, unit(3)), "q": (q - q_d, -q_d_dot, unit(4)),
+            "r": (r - r_d, -r_d_dot, unit(5)),
+            "phi": (phi, p + (q * sphi + r * cphi) * math.tan(theta), np.zeros(6)),
+            "theta": (gam - gam_d, gam_dot_known - q_d, np.r_[gam_nu, zero]),
+            "psi": (ssa(chi - chi_d), chi_dot_known - r_d, np.r_[chi_nu, zero]),
+            "Z": (e_z, ez_dot if abs(ez) < emax else 0.0, np.zeros(6)),
+            "Y": (e_y, ey_dot if abs(ey) < emax else 0.0, np.zeros(6)),
         }
         result = {}
         for mode in MODES:
             e = [table[k][0] for k in mode.states]
             de = [table[k][1] for k in mode.states]
+            coef = [table[k][2] for k in mode.states]
             tracked = table[mode.tracked][0]
             if self.gains.mode(mode.name).integral:
-                e, de = e + [self.integrals[mode.name]], de + [tracked]
-            result[mode.name] = (np.array(e), np.array(de), tracked)
+                e, de, coef = e + [self.integrals[mode.name]], de + [tracked], coef + [np.zeros(6)]
+            result[mode.name] = (np.array(e), np.array(de), tracked, np.array(coef))
         return result
 
     def update(self, y, ref, h, current=(0.0, 0.0, 0.0)):
@@ -245,16 +258,15 @@ class SlidingModeController:
                      for m in s}
         # s_dot = S . e_dot: the body-velocity entries come from the model,
         # nu_dot0 + B (delta - delta_est); the others are known kinematics
-        dyn = {m.name: [(j, _I[k]) for j, k in enumerate(m.states) if _I[k] < 6] for m in MODES}
-        s_dot_free = {m: float(S[m] @ err[m][1]) + sum(S[m][j] * nu_dot[i] for j, i in dyn[m])
-                      for m in err}
+        nu_row = {m: S[m] @ err[m][3] for m in err}    # s_dot = nu_row . nu_dot + known
+        s_dot_free = {m: float(S[m] @ err[m][1] + nu_row[m] @ nu_dot) for m in err}
 
         # the propeller and the fins see the water: surge relative to the current
         u = y[0] - (rotation_zyx(y[9], y[10], y[11]).T @ c)[0]
         # fin modes: one 3x3 solve in [delta_s, delta_r, delta_rol]
         names = ("dive", "steer", "roll")
         B_fin = self._B_fin * max(u, 0.5 * g.u_design) ** 2
-        G = np.array([sum(S[m][j] * B_fin[i] for j, i in dyn[m]) for m in names])
+        G = np.array([nu_row[m] @ B_fin for m in names])
         rhs = np.array([s_dot_des[m] - s_dot_free[m] for m in names])
         d_s, d_r, d_rol = np.linalg.solve(G, rhs)
         ds = act[2] + act[3] + d_s
