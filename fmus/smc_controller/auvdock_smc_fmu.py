@@ -39,6 +39,10 @@ class SmcController(CheckedSlave):
             setattr(self, name, 0.0)
             self.add_variable(name, causality=IN, unit=_UNITS[name],
                               description=f"measured {name} (feed from the plant output {name})")
+        for name, text in (("current_x", "north"), ("current_y", "east"), ("current_z", "down")):
+            setattr(self, name, 0.0)
+            self.add_variable(name, causality=IN, unit="m/s", vmin=-5.0, vmax=5.0,
+                              description=f"measured ocean current, {text}, NED (e.g. DVL; 0 if unknown)")
         self.u_ref, self.Y_ref, self.Z_ref = DEFAULT_GAINS.u_design, 0.0, 0.0
         self.add_variable("u_ref", causality=IN, unit="m/s", vmin=-3.0, vmax=3.0,
                           description="surge speed reference")
@@ -94,5 +98,6 @@ class SmcController(CheckedSlave):
 
     def advance(self, t, h):
         y = np.array([getattr(self, name) for name in MEASURED], dtype=float)
-        cmd, s = self._ctrl.update(y, LineReference(self.u_ref, self.Y_ref, self.Z_ref), h)
+        current = (self.current_x, self.current_y, self.current_z)
+        cmd, s = self._ctrl.update(y, LineReference(self.u_ref, self.Y_ref, self.Z_ref), h, current)
         self._cmd, self._s = cmd, s

@@ -17,8 +17,9 @@ Phases (the ``phase`` output of the controller FMU)::
   docking point in real time, its drift and heave fed forward (the heave
   amplitude and period are taken as known, as in the paper's simulation).
 * Docked: the nose reaches the docking point's plane within ``capture_radius``
-  of the axis, heading and pitch within ``align_tol`` of the axis; a nose that
-  arrives outside these is a failed docking and starts a retry.
+  of the axis, with the approach direction (velocity relative to the cage) and
+  the pitch within ``align_tol`` of the axis; a nose that arrives outside these
+  is a failed docking and starts a retry.
 """
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -126,6 +127,7 @@ class GuidanceLog:
     attempts: int = 0
     judgement_failures: int = 0
     lateral_offset_at_docking: float = math.nan
+    approach_error_at_docking: float = math.nan
 
 
 class DockingGuidance:
@@ -161,18 +163,28 @@ class DockingGuidance:
         self.follower = PathFollower(path)
         return path
 
+    def _entry_tangent(self, launcher):
+        # to stay on a drifting axis the ground course must carry the drift:
+        # u_dock along the axis plus the launcher's velocity across it
+        axis = launcher.axis
+        v = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        across = v - (v @ axis) * axis
+        t = self.p.u_dock * axis + across
+        return t / np.linalg.norm(t)
+
     def _plan_stage1(self, position, direction, launcher):
         axis, T, iters = launcher.axis, 0.0, 0
+        tangent = self._entry_tangent(launcher)
         target = self.predict(launcher, T) - self.p.stage2_offset * axis
         for iters in range(1, self.p.max_replans + 1):
-            path = self._plan(position, direction, target, axis, segments=(1,))
+            path = self._plan(position, direction, target, tangent, segments=(1,))
             T = path.length / self.p.u_dock
             new_target = self.predict(launcher, T) - self.p.stage2_offset * axis
             moved = float(np.linalg.norm(new_target - target))
             target = new_target
             if moved < self.p.replan_tol:
                 break
-        self._plan(position, direction, target, axis, segments=(1,))
+        self._plan(position, direction, target, tangent, segments=(1,))
         self.log.replans.append(iters)
 
     def _start_retry(self, position, direction, launcher):
@@ -235,9 +247,13 @@ class DockingGuidance:
             if (L - nose) @ axis <= 0.0:
                 rn = nose - L
                 lateral = float(np.linalg.norm(rn - (rn @ axis) * axis))
-                heading_err = abs(math.atan2(math.sin(y[11] - launcher.psi), math.cos(y[11] - launcher.psi)))
+                # the approach direction relative to the cage, not the heading: in a
+                # cross current the hull must crab to hold the axis
+                rel_v = vel - vL
+                approach_err = math.acos(min(1.0, max(-1.0, rel_v @ axis / max(np.linalg.norm(rel_v), 1e-9))))
                 self.log.lateral_offset_at_docking = lateral
-                if (lateral <= self.p.capture_radius and heading_err <= self.p.align_tol
+                self.log.approach_error_at_docking = approach_err
+                if (lateral <= self.p.capture_radius and approach_err <= self.p.align_tol
                         and abs(y[10]) <= self.p.align_tol):
                     self.log.phase, self.log.docked = Phase.DOCKED, True
                 else:
