@@ -41,9 +41,16 @@ def _cmd_run(args):
     if not ssp.exists():
         print(f"building {ssp} ...", file=sys.stderr)
         build_all(out, fmus=sc.fmus, scenarios=[sc.name])
+    overrides = dict(args.set)
+    if args.current is not None:
+        if sc.name != "docking":
+            print("error: --current applies to the docking scenario", file=sys.stderr)
+            return 2
+        from .scenarios import docking_current
+        overrides.update(docking_current(args.current))
     settings = SimulationSettings(step_size=args.step, stop_time=args.stop_time,
                                   coupling=args.coupling, output=out / f"{sc.name}.csv",
-                                  progress=_progress, parameters=dict(args.set))
+                                  progress=_progress, parameters=overrides)
     print(f"running {sc.name}: {sc.description}", file=sys.stderr)
     try:
         system = read_ssp(ssp)
@@ -133,6 +140,8 @@ def main(argv=None):
     r.add_argument("--step", type=float, default=0.1, help="communication step [s] (default 0.1)")
     r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
     r.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi")
+    r.add_argument("--current", type=float, default=None,
+                   help="docking: current speed [m/s] toward -Y and -Z (launcher drifts against it)")
     r.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",
                    default=[], help="override a parameter or input start value, e.g. "
                                     "plant.delta_r_cmd=0.5236 (SI units, rad)")

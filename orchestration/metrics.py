@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-__all__ = ["fit_circle", "steady_turn"]
+__all__ = ["fit_circle", "steady_turn", "total_variation", "lane_change_metrics", "docking_metrics"]
 
 
 def fit_circle(x, y):
@@ -77,4 +77,32 @@ def lane_change_metrics(res, refs, plant="plant", ctrl="controller", settle=40.0
     for cmd in ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"):
         out[f"total_variation_{cmd}"] = total_variation(res[f"{ctrl}.{cmd}"])
         out[f"max_abs_{cmd}"] = float(np.abs(res[f"{ctrl}.{cmd}"]).max())
+    return out
+
+
+def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", nose=0.665,
+                    after=10.0):
+    """Docking figures: time docked, nose offset from the axis then, path errors, phases seen."""
+    t = res.time
+    docked = res[f"{ctrl}.docked"] > 0.5
+    out = {"docked": bool(docked.any()),
+           "phases_seen": sorted({int(v) for v in res[f"{ctrl}.phase"]}),
+           "max_path_error_m": float(res[f"{ctrl}.path_error"].max())}
+    k_end = int(np.argmax(docked)) if docked.any() else len(t) - 1
+    sel = (t >= t[0] + after) & (t <= t[k_end])
+    # up to docking (or the end): after it the vehicle is in the cage
+    out[f"max_path_error_after_{after:.0f}s_m"] = (float(res[f"{ctrl}.path_error"][sel].max())
+                                                   if sel.any() else None)
+    out["max_path_error_m"] = float(res[f"{ctrl}.path_error"][:k_end + 1].max())
+    if docked.any():
+        k = k_end
+        out["t_docked_s"] = float(t[k])
+        psi, th = res[f"{plant}.psi"][k], res[f"{plant}.theta"][k]
+        body_x = np.array([math.cos(psi) * math.cos(th), math.sin(psi) * math.cos(th), -math.sin(th)])
+        p = np.array([res[f"{plant}.{c}"][k] for c in "XYZ"]) + nose * body_x
+        L = np.array([res[f"{launcher}.launcher_{c}"][k] for c in "XYZ"])
+        ax = np.array([math.cos(res[f"{launcher}.launcher_psi"][k]),
+                       math.sin(res[f"{launcher}.launcher_psi"][k]), 0.0])
+        rel = p - L
+        out["lateral_offset_at_docking_m"] = float(np.linalg.norm(rel - (rel @ ax) * ax))
     return out

@@ -10,7 +10,8 @@ import numpy as np  # noqa: E402
 
 from .metrics import fit_circle  # noqa: E402
 
-__all__ = ["plot_turning_circle", "plot_lane_change", "plot_homing_candidates", "plot_judgement"]
+__all__ = ["plot_turning_circle", "plot_lane_change", "plot_homing_candidates", "plot_judgement",
+           "plot_docking"]
 
 
 def plot_turning_circle(res, out_dir, instance="plant"):
@@ -202,3 +203,34 @@ def plot_judgement(cases, rho, out_dir):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return [path]
+
+
+def plot_docking(res, out_dir, plant="plant", ctrl="controller", launcher="launcher"):
+    """Paper Figs. 11-12: 3-D motion, and tracking/launcher errors in the horizontal and vertical planes."""
+    out_dir = Path(out_dir)
+    docked = res[f"{ctrl}.docked"] > 0.5
+    # the plant has no cage contact model: show the run up to 2 s after docking
+    end = min(len(res), int(np.argmax(docked)) + 21) if docked.any() else len(res)
+    t = res.time[:end]
+    P = lambda v: res[f"{plant}.{v}"][:end]  # noqa: E731
+    L = lambda v: res[f"{launcher}.launcher_{v}"][:end]  # noqa: E731
+    C = lambda v: res[f"{ctrl}.{v}"][:end]  # noqa: E731
+    fig = plt.figure(figsize=(8, 6))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot(P("X"), P("Y"), P("Z"), label="AUV")
+    ax.plot(L("X"), L("Y"), L("Z"), label="docking point")
+    ax.plot(C("X_ref"), C("Y_ref_out"), C("Z_ref_out"), ":", label="reference")
+    ax.invert_zaxis()
+    ax.set_xlabel("X north [m]")
+    ax.set_ylabel("Y east [m]")
+    ax.set_zlabel("Z depth [m]")
+    ax.legend()
+    ax.set_title("Docking motion (cf. paper Fig. 11)")
+    files = [out_dir / "docking_3d.png"]
+    fig.tight_layout()
+    fig.savefig(files[0], dpi=110)
+    plt.close(fig)
+    files.append(_stacked(t, [C("path_error"), P("Y") - L("Y"), P("Z") - L("Z"), C("phase")],
+                          ["path error [m]", "Y − Y_launcher [m]", "Z − Z_launcher [m]", "phase"],
+                          "Tracking and launcher errors (cf. paper Fig. 12)", out_dir / "docking_errors.png"))
+    return files

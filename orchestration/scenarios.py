@@ -114,6 +114,53 @@ def _lane_change_figures(res, out_dir, system):
     return plot_lane_change(res, out_dir, _controller_refs(system))
 
 
+def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0,
+                    start_phase=2, start_xy_psi=None):
+    """Paper 5.2: the AUV 10 m in front of the launcher; current toward -Y and -Z.
+
+    "0.2 m/s toward negative Y and Z" is read as the components: current
+    (0, -0.2, -0.2) m/s NED (east -0.2, and -0.2 down, i.e. upward flow); the
+    launcher drifts against it horizontally at the same speed, (0, +0.2) m/s,
+    and heaves 0.25 m at 7 s.  The docking axis points north (the AUV enters
+    moving north).
+    """
+    from auvdock_plant.trim import trim_at_speed
+    trim = trim_at_speed(u0)
+    X, Y, psi = start_xy_psi or (0.0, 0.0, 0.0)
+    x0 = trim.state(X=X, Y=Y, Z=Z0, psi=psi)
+    names = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi",
+             "n", "delta_r", "delta_sp", "delta_ss")
+    plant = Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
+                      {f"{k}_0": float(v) for k, v in zip(names, x0)})
+    ctrl = Component("controller", "resources/SmcController.fmu",
+                     fmu_connectors(fmu_paths["SmcController"]),
+                     {"mode": 1, "start_phase": int(start_phase), "u_dock": float(u0)})
+    launcher = Component("launcher", "resources/Launcher.fmu", fmu_connectors(fmu_paths["Launcher"]),
+                         {"launcher_X0": float(start_distance), "launcher_Z0": float(Z0),
+                          "drift_vy": float(current), "current_east": -float(current),
+                          "current_down": -float(current)})
+    wires = (connect_by_name(plant, ctrl) + connect_by_name(ctrl, plant)
+             + connect_by_name(launcher, plant) + connect_by_name(launcher, ctrl)
+             + connect_by_name(plant, launcher))
+    return System("docking", [plant, ctrl, launcher], wires, 0.0, 60.0)
+
+
+def _docking_metrics(res, system):
+    from .metrics import docking_metrics
+    return docking_metrics(res)
+
+
+def _docking_figures(res, out_dir, system):
+    from .plots import plot_docking
+    return plot_docking(res, out_dir)
+
+
+def docking_current(current):
+    """Parameter overrides of the docking system for another current speed [m/s]."""
+    return {"launcher.drift_vy": current, "launcher.current_east": -current,
+            "launcher.current_down": -current}
+
+
 SCENARIOS = {
     "turning-circle": Scenario(
         "turning-circle",
@@ -125,6 +172,11 @@ SCENARIOS = {
         "paper 5.1: u_ref = 2 m/s, lane change of 2 m in Y and 2 m in Z, SMC at 10 Hz",
         _lane_change_system, ("AuvPlant", "SmcController"), 80.0,
         _lane_change_metrics, _lane_change_figures),
+    "docking": Scenario(
+        "docking",
+        "paper 5.2: docking from 10 m in front of a drifting, heaving launcher in a 0.2 m/s current",
+        _docking_system, ("AuvPlant", "SmcController", "Launcher"), 60.0,
+        _docking_metrics, _docking_figures),
 }
 
 

@@ -7,6 +7,7 @@ from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_plant.dynamics import STATE_NAMES
+from auvdock_smc.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
 from auvdock_smc.parameters import DEFAULT_GAINS, ModeGains
 from auvdock_smc.sliding_mode import LineReference, SlidingModeController
 
@@ -19,7 +20,15 @@ _COMMANDS = (("n_cmd", "1/s", "propeller speed command [rps]"),
              ("delta_sp_cmd", "rad", "port stern-plane command, (delta_s + delta_rol)/2"),
              ("delta_ss_cmd", "rad", "starboard stern-plane command, (delta_s - delta_rol)/2"))
 _SURFACES = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
-_MODES = {0: "setpoint tracking (lane change): line along +X at Y_ref, Z_ref, speed u_ref"}
+_MODES = {0: "setpoint tracking (lane change): line along +X at Y_ref, Z_ref, speed u_ref",
+          1: "homing and docking to the launcher (inputs launcher_*)"}
+_LAUNCHER = (("launcher_X", "m"), ("launcher_Y", "m"), ("launcher_Z", "m"), ("launcher_vx", "m/s"),
+             ("launcher_vy", "m/s"), ("launcher_vz", "m/s"), ("launcher_psi", "rad"))
+_GUIDANCE = (("u_home", "m/s", 0.8, 2.6, "homing speed"), ("u_dock", "m/s", 0.8, 2.6, "docking speed"),
+             ("heave_amplitude", "m", 0.0, 5.0, "known launcher heave amplitude"),
+             ("heave_period", "s", 0.5, 60.0, "known launcher heave period"),
+             ("capture_radius", "m", 0.01, 2.0, "docked: nose within this of the docking axis"),
+             ("align_tol", "rad", 0.01, 1.0, "docked: approach direction and pitch within this"))
 
 
 class SmcController(CheckedSlave):
@@ -55,10 +64,34 @@ class SmcController(CheckedSlave):
             self.add_variable(f"s_{mode}", causality=OUT, unit=unit,
                               description=f"sliding variable of the {mode} mode",
                               getter=lambda m=mode: self._s[m])
+        for name, unit in _LAUNCHER:
+            setattr(self, name, 0.0)
+            self.add_variable(name, causality=IN, unit=unit,
+                              description=f"launcher docking point / axis (from the launcher output {name})")
+        self._guidance = None
+        self._phase, self._docked, self._path_error = 0, False, 0.0
+        self._ref_point = (0.0, 0.0, 0.0)
+        self.add_variable("phase", "Integer", causality=OUT, getter=lambda: self._phase,
+                          description="0 setpoint, 1 homing, 2 docking stage 1, 3 stage 2, 4 docked, 5 retry")
+        self.add_variable("docked", "Boolean", causality=OUT, getter=lambda: self._docked,
+                          description="nose in the cage within the capture tolerances")
+        self.add_variable("path_error", causality=OUT, unit="m", getter=lambda: self._path_error,
+                          description="distance to the active reference path (stage 2: to the docking axis)")
+        for i, name in enumerate(("X_ref", "Y_ref_out", "Z_ref_out")):
+            self.add_variable(name, causality=OUT, unit="m", getter=lambda i=i: self._ref_point[i],
+                              description="reference point tracked now, NED")
         self.mode = 0
-        self.add_variable("mode", "Integer", causality=PAR, vmin=0, vmax=0,
+        self.add_variable("mode", "Integer", causality=PAR, vmin=0, vmax=1,
                           variability=Fmi2Variability.fixed,
-                          description="0: " + _MODES[0] + " (1, homing and docking, comes later)")
+                          description="0: " + _MODES[0] + "; 1: " + _MODES[1])
+        self.start_phase = int(Phase.HOMING)
+        self.add_variable("start_phase", "Integer", causality=PAR, vmin=1, vmax=2,
+                          variability=Fmi2Variability.fixed,
+                          description="mode 1 starts with 1 homing or 2 docking stage 1")
+        gp = GuidanceParams()
+        for name, unit, lo, hi, text in _GUIDANCE:
+            setattr(self, name, getattr(gp, name))
+            self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
         g = DEFAULT_GAINS
         for name, text, unit, lo, hi in (
                 ("u_design", "design speed of the linearisation", "m/s", 0.5, 2.6),
@@ -95,9 +128,24 @@ class SmcController(CheckedSlave):
                 raise ValueError(f"{mode}_phi must be > 0")
         self._ctrl = SlidingModeController(self._gains())
         self._cmd = self._ctrl.applied.copy()
+        if self.mode == 1:
+            gp = replace(GuidanceParams(), **{n: getattr(self, n) for n, *_ in _GUIDANCE})
+            self._guidance = DockingGuidance(gp, Phase(self.start_phase))
+            self._phase = self.start_phase
 
     def advance(self, t, h):
         y = np.array([getattr(self, name) for name in MEASURED], dtype=float)
         current = (self.current_x, self.current_y, self.current_z)
-        cmd, s = self._ctrl.update(y, LineReference(self.u_ref, self.Y_ref, self.Z_ref), h, current)
+        if self._guidance is None:
+            ref = LineReference(self.u_ref, self.Y_ref, self.Z_ref)
+            self._path_error = float(np.hypot(y[7] - self.Y_ref, y[8] - self.Z_ref))
+        else:
+            launcher = LauncherState(np.array([self.launcher_X, self.launcher_Y, self.launcher_Z]),
+                                     np.array([self.launcher_vx, self.launcher_vy, self.launcher_vz]),
+                                     self.launcher_psi)
+            ref = self._guidance.reference(y, launcher, h)
+            log = self._guidance.log
+            self._phase, self._docked, self._path_error = int(log.phase), bool(log.docked), log.path_error
+        self._ref_point = tuple(float(v) for v in ref.point)
+        cmd, s = self._ctrl.update(y, ref, h, current)
         self._cmd, self._s = cmd, s

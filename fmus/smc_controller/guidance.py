@@ -240,7 +240,9 @@ class DockingGuidance:
         rel = pos - L
         off_axis = rel - (rel @ axis) * axis
         self.log.path_error = float(np.linalg.norm(off_axis))
-        u_ref = self.p.u_dock if self.log.phase == Phase.STAGE2 else float(vL @ axis)
+        # there is no cage contact model: once docked the vehicle keeps flying
+        # the axis line at the docking speed (REMUS has no trim below ~1 m/s)
+        u_ref = self.p.u_dock
         ref = TrackReference(u_ref, tuple(L), launcher.psi, 0.0, 0.0, 0.0, tuple(vL), acc, jerk)
         if self.log.phase == Phase.STAGE2:
             nose = pos + self.p.nose_offset * R[:, 0]
