@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The main job: build the FMUs and SSP archives, run the demo scenarios, write CSV, PNG figures, summary.json.
-# (The docking demo joins here with the docking issue.)
 source "$(dirname "$0")/setup.sh"
 OUT="${1:-out}"
 auvdock build --out "$OUT/build"
 auvdock analyse --out "$OUT/analysis/smc_report.json"
+auvdock paths --out "$OUT/paths"
+auvdock run docking --ssp "$OUT/build/docking.ssp" --out "$OUT/docking-0.2"
+auvdock run docking --ssp "$OUT/build/docking.ssp" --out "$OUT/docking-0.1" --current 0.1
 auvdock run lane-change --ssp "$OUT/build/lane-change.ssp" --out "$OUT/lane-change"
 auvdock run turning-circle --ssp "$OUT/build/turning-circle.ssp" --out "$OUT/turning-circle"

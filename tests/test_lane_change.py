@@ -106,7 +106,7 @@ def test_controller_rejects_bad_parameters_without_fatal(built):
         run(built, stop=1.0, **{"controller.dive_phi": 0.0})
     assert "dive_phi" in str(err.value) and "controller" in str(err.value)
     with pytest.raises(Exception) as err:
-        run(built, stop=1.0, **{"controller.mode": 1})
+        run(built, stop=1.0, **{"controller.mode": 2})
     assert "mode" in str(err.value)
 
 
