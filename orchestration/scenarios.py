@@ -84,14 +84,17 @@ def _turning_circle_figures(res, out_dir, system):
     return plot_turning_circle(res, out_dir)
 
 
-def _lane_change_system(fmu_paths, Y_step=2.0, Z_step=2.0, Z0=10.0, u_ref=2.0):
+def _plant_at_trim(fmu_paths, u, X=0.0, Y=0.0, Z=10.0, psi=0.0):
+    """The plant component, started in straight, level trim at speed u [m/s] at (X, Y, Z, psi)."""
+    from auvdock_plant.dynamics import STATE_NAMES
     from auvdock_plant.trim import trim_at_speed
-    trim = trim_at_speed(u_ref)
-    x0 = trim.state(Z=Z0)
-    names = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi",
-             "n", "delta_r", "delta_sp", "delta_ss")
-    plant = Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
-                      {f"{k}_0": float(v) for k, v in zip(names, x0)})
+    x0 = trim_at_speed(u).state(X=X, Y=Y, Z=Z, psi=psi)
+    return Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
+                     {f"{k}_0": float(v) for k, v in zip(STATE_NAMES, x0)})
+
+
+def _lane_change_system(fmu_paths, Y_step=2.0, Z_step=2.0, Z0=10.0, u_ref=2.0):
+    plant = _plant_at_trim(fmu_paths, u_ref, Z=Z0)
     ctrl = Component("controller", "resources/SmcController.fmu",
                      fmu_connectors(fmu_paths["SmcController"]),
                      {"u_ref": float(u_ref), "Y_ref": float(Y_step), "Z_ref": float(Z0 + Z_step)})
@@ -124,14 +127,8 @@ def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0
     and heaves 0.25 m at 7 s.  The docking axis points north (the AUV enters
     moving north).
     """
-    from auvdock_plant.trim import trim_at_speed
-    trim = trim_at_speed(u0)
     X, Y, psi = start_xy_psi or (0.0, 0.0, 0.0)
-    x0 = trim.state(X=X, Y=Y, Z=Z0, psi=psi)
-    names = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi",
-             "n", "delta_r", "delta_sp", "delta_ss")
-    plant = Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
-                      {f"{k}_0": float(v) for k, v in zip(names, x0)})
+    plant = _plant_at_trim(fmu_paths, u0, X, Y, Z0, psi)
     ctrl = Component("controller", "resources/SmcController.fmu",
                      fmu_connectors(fmu_paths["SmcController"]),
                      {"mode": 1, "start_phase": int(start_phase), "u_dock": float(u0)})
