@@ -118,7 +118,7 @@ def _lane_change_figures(res, out_dir, system):
 
 
 def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0,
-                    start_phase=2, start_xy_psi=None):
+                    start_phase=2, start_xy_psi=None, u_dock=2.2):
     """Paper 5.2: the AUV 10 m in front of the launcher; current toward -Y and -Z.
 
     "0.2 m/s toward negative Y and Z" is read as the components: current
@@ -126,12 +126,17 @@ def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0
     launcher drifts against it horizontally at the same speed, (0, +0.2) m/s,
     and heaves 0.25 m at 7 s.  The docking axis points north (the AUV enters
     moving north).
+
+    The controller docks at 2.2 m/s with its integral states off (``e_int``
+    = 0): the whole approach lasts about 5 s, too short for an integral to
+    help, and its lag costs centimetres at the cage.
     """
     X, Y, psi = start_xy_psi or (0.0, 0.0, 0.0)
     plant = _plant_at_trim(fmu_paths, u0, X, Y, Z0, psi)
     ctrl = Component("controller", "resources/SmcController.fmu",
                      fmu_connectors(fmu_paths["SmcController"]),
-                     {"mode": 1, "start_phase": int(start_phase), "u_dock": float(u0)})
+                     {"mode": 1, "start_phase": int(start_phase), "u_dock": float(u_dock),
+                      "e_int": 0.0})
     launcher = Component("launcher", "resources/Launcher.fmu", fmu_connectors(fmu_paths["Launcher"]),
                          {"launcher_X0": float(start_distance), "launcher_Z0": float(Z0),
                           "drift_vy": float(current), "current_east": -float(current),

@@ -1,7 +1,8 @@
 """The docking scenario (paper 5.2) through the plant, controller and launcher FMUs.
 
-The paper's accuracy targets (path error < 5 cm after 10 s, lateral offset <= 5 cm at docking, both
-current speeds) are not met yet: see the README's status.  What is tested here is what holds today.
+Targets: docked within 60 s with the nose within 5 cm of the launcher's axis, at 0.1 and 0.2 m/s
+of current.  (The paper's "path error < 5 cm after the first 10 s" does not apply: the approach
+from 10 m in front ends in under 5 s; the README reports the path error of the approach.)
 """
 import numpy as np
 import pytest
@@ -12,11 +13,20 @@ from auvdock.scenarios import docking_current
 from auvdock.ssp import read_ssp
 
 
+def run_docking(built, current):
+    res = simulate(read_ssp(built["docking"]),
+                   SimulationSettings(stop_time=20.0, parameters=docking_current(current)))
+    return res, docking_metrics(res)
+
+
 @pytest.fixture(scope="module")
 def docking_01(built):
-    res = simulate(read_ssp(built["docking"]),
-                   SimulationSettings(stop_time=20.0, parameters=docking_current(0.1)))
-    return res, docking_metrics(res)
+    return run_docking(built, 0.1)
+
+
+@pytest.fixture(scope="module")
+def docking_02(built):
+    return run_docking(built, 0.2)
 
 
 def test_wired_by_name_across_three_fmus(built):
@@ -28,10 +38,11 @@ def test_wired_by_name_across_three_fmus(built):
     assert ("launcher", "X") in fed
 
 
-def test_docks_at_0_1_mps_with_the_stages_in_order(docking_01):
-    res, m = docking_01
+@pytest.mark.parametrize("case", ["docking_01", "docking_02"])
+def test_docks_within_5_cm_with_the_stages_in_order(case, request):
+    res, m = request.getfixturevalue(case)
     assert m["docked"] and m["t_docked_s"] <= 60.0
-    assert m["lateral_offset_at_docking_m"] <= 0.10          # the capture radius
+    assert m["lateral_offset_at_docking_m"] <= 0.05          # the paper's accuracy
     phase = res["controller.phase"].astype(int)
     k = int(np.argmax(res["controller.docked"] > 0.5))
     seen = [p for i, p in enumerate(phase[:k + 1]) if i == 0 or p != phase[i - 1]]
