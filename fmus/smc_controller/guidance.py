@@ -172,25 +172,34 @@ class DockingGuidance:
         t = self.p.u_dock * axis + across
         return t / np.linalg.norm(t)
 
-    def _plan_stage1(self, position, direction, launcher):
+    def _plan_predicted(self, position, direction, launcher, offset, tangent, speed, segments):
+        """Plan to `offset` in front of where the launcher will be when the path is flown.
+
+        The tracking time T = L / speed of each plan moves the target; re-plan
+        until the end point moves less than ``replan_tol`` (paper Fig. 5).
+        """
         axis, T, iters = launcher.axis, 0.0, 0
-        tangent = self._entry_tangent(launcher)
-        target = self.predict(launcher, T) - self.p.stage2_offset * axis
+        target = self.predict(launcher, T) - offset * axis
         for iters in range(1, self.p.max_replans + 1):
-            path = self._plan(position, direction, target, tangent, segments=(1,))
-            T = path.length / self.p.u_dock
-            new_target = self.predict(launcher, T) - self.p.stage2_offset * axis
+            path = self._plan(position, direction, target, tangent, segments=segments)
+            T = path.length / speed
+            new_target = self.predict(launcher, T) - offset * axis
             moved = float(np.linalg.norm(new_target - target))
             target = new_target
             if moved < self.p.replan_tol:
                 break
-        self._plan(position, direction, target, tangent, segments=(1,))
+        self._plan(position, direction, target, tangent, segments=segments)
+        return iters
+
+    def _plan_stage1(self, position, direction, launcher):
+        iters = self._plan_predicted(position, direction, launcher, self.p.stage2_offset,
+                                     self._entry_tangent(launcher), self.p.u_dock, (1,))
         self.log.replans.append(iters)
 
     def _start_retry(self, position, direction, launcher):
         self.log.phase = Phase.RETRY
-        target = self.predict(launcher, 0.0) - self.p.retry_offset * launcher.axis
-        self._plan(position, direction, target, launcher.axis)
+        self._plan_predicted(position, direction, launcher, self.p.retry_offset,
+                             self._entry_tangent(launcher), self.p.u_home, (1, 2))
 
     def _enter_stage1(self, position, direction, launcher):
         self.log.attempts += 1
@@ -215,8 +224,8 @@ class DockingGuidance:
         phase = self.log.phase
 
         if phase == Phase.HOMING and self.follower is None:
-            self._plan(pos, direction, self.predict(launcher, 0.0)
-                       - self.p.homing_offset * launcher.axis, launcher.axis)
+            self._plan_predicted(pos, direction, launcher, self.p.homing_offset,
+                                 self._entry_tangent(launcher), self.p.u_home, (1, 2))
         if phase == Phase.STAGE1 and self.follower is None:
             self._enter_stage1(pos, direction, launcher)
 
