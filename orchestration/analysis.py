@@ -19,18 +19,16 @@ the ZOH-discretised 16-state plant.
 """
 import copy
 import itertools
-import math
 
 import control as ct
 import numpy as np
-import scipy.linalg as sla
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
 from auvdock_plant.trim import trim_at_speed
 from auvdock_smc.design import MODES, RIGID_STATES, mode_model, regular_form, with_integral
 from auvdock_smc.parameters import DEFAULT_GAINS
 from auvdock_smc.sliding_mode import (LineReference, SlidingModeController,
-                                      _actuators_from_controls)
+                                      actuators_from_controls)
 
 __all__ = ["linearize_plant", "mode_closed_loop", "discrete_closed_loop", "lyapunov_bound",
            "switching_gain_bound", "implemented_loop_radius", "sliding_mode_report"]
@@ -56,7 +54,7 @@ def linearize_plant(model=None, u0=2.0):
     trim = trim_at_speed(u0, model)
 
     def updfcn(t, x, u, params):
-        act = _actuators_from_controls(u)
+        act = actuators_from_controls(u)
         return state_derivative(t, np.r_[x, act], np.r_[act, 0.0, 0.0, 0.0], model)[:12]
 
     plant = ct.nlsys(updfcn, None, states=list(RIGID_STATES), inputs=list(_INPUTS),
@@ -127,7 +125,7 @@ def _perturbed_modes(mode, integral, trim, scale):
         model = PlantModel.from_parameters(**dict(zip(_GROUPS, corner)))
 
         def f(x, u, model=model):
-            act = _actuators_from_controls(u)
+            act = actuators_from_controls(u)
             return state_derivative(0.0, np.r_[x, act], np.r_[act, 0.0, 0.0, 0.0], model)[:12]
         plant = ct.nlsys(lambda t, x, u, params, f=f: f(x, u), None, states=12, inputs=4)
         lin = plant.linearize(trim.state()[:12], [trim.n, 2 * trim.delta_s, trim.delta_r, 0.0])

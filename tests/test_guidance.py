@@ -6,7 +6,7 @@ import pytest
 
 from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 from auvdock_smc.guidance import DockingGuidance, GuidanceParams, LauncherState, PathFollower, Phase
-from auvdock_smc.homing_path import path_with_tangent_lengths, plan_homing_path
+from auvdock_smc.homing_path import plan_homing_path
 
 
 def test_path_follower_on_a_circle_like_path():

@@ -1,6 +1,5 @@
 """The generic master on two toy FMUs: coupling semantics, recording, failures, SSP errors."""
 import math
-from pathlib import Path
 import zipfile
 
 import numpy as np

@@ -9,7 +9,7 @@ import pytest
 from auvdock.analysis import linearize_plant, lyapunov_bound, sliding_mode_report
 from auvdock_smc.design import MODES, mode_model, regular_form, sliding_surface, with_integral
 from auvdock_smc.parameters import DEFAULT_GAINS
-from auvdock_smc.sliding_mode import SlidingModeController, rigid_body_linearization
+from auvdock_smc.sliding_mode import SlidingModeController
 
 RNG = np.random.default_rng(3)
 

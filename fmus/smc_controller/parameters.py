@@ -16,7 +16,7 @@ How the numbers were chosen:
   4 1/s (roll).  At 10 Hz with one step of delay the discrete loops keep
   |z| < 0.98; a layer 20x thinner makes the commands chatter (tested).
 """
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 import math
 
 __all__ = ["ModeGains", "SmcGains", "DEFAULT_GAINS"]

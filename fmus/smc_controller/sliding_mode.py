@@ -41,22 +41,19 @@ from auvdock_plant.integration import integrate_fixed
 from auvdock_plant.kinematics import rotation_zyx, ssa
 from auvdock_plant.trim import trim_at_speed
 
-from .design import (CONTROL_INPUTS, MODES, RIGID_STATES, linearize, mode_model,
+from .design import (CONTROL_INPUTS, MODES, linearize, mode_model,
                      sliding_surface, with_integral)
 from .parameters import DEFAULT_GAINS
 
 __all__ = ["TrackReference", "LineReference", "SlidingModeController",
-           "rigid_body_linearization", "boundary_sat"]
-
-_I = {name: i for i, name in enumerate(RIGID_STATES)}
-
+           "rigid_body_linearization", "boundary_sat", "actuators_from_controls"]
 
 def boundary_sat(x):
     """sat(x) = x for |x| <= 1, sign(x) beyond (the boundary-layer switching function)."""
     return min(max(x, -1.0), 1.0)
 
 
-def _actuators_from_controls(c):
+def actuators_from_controls(c):
     """[n, delta_s, delta_r, delta_rol] -> plant actuators [n, delta_r, delta_sp, delta_ss]."""
     n, ds, dr, drol = c
     return np.array([n, dr, 0.5 * (ds + drol), 0.5 * (ds - drol)])
@@ -72,7 +69,7 @@ def rigid_body_linearization(model, trim):
     c0 = np.array([trim.n, 2.0 * trim.delta_s, trim.delta_r, 0.0])
 
     def f(x, c):
-        act = _actuators_from_controls(c)
+        act = actuators_from_controls(c)
         return state_derivative(0.0, np.r_[x, act], np.r_[act, 0.0, 0.0, 0.0], model)[:12]
     return linearize(f, x0, c0)
 
@@ -134,7 +131,7 @@ class SlidingModeController:
         fin_cols = [CONTROL_INPUTS.index(k) for k in ("delta_s", "delta_r", "delta_rol")]
         # fin effectiveness per u^2, at the design speed
         self._B_fin = self.B[:6, fin_cols] / gains.u_design**2
-        trim_act = _actuators_from_controls([self.trim.n, 2 * self.trim.delta_s,
+        trim_act = actuators_from_controls([self.trim.n, 2 * self.trim.delta_s,
                                              self.trim.delta_r, 0.0])
         self.reset(trim_act)
 
