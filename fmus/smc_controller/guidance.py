@@ -5,8 +5,10 @@ Phases (the ``phase`` output of the controller FMU)::
 
     0 setpoint   1 homing   2 docking stage 1   3 docking stage 2   4 docked   5 retry
 
-* Homing (4.1): one SQP cubic path to the point ``homing_offset`` (10 m) in
-  front of the launcher on its docking axis.
+* Homing (4.1): one SQP cubic path to the docking axis ``run_in_offset``
+  (30 m) in front of the launcher, then a run-in along the moving axis to the
+  point ``homing_offset`` (10 m) in front, where docking starts: the run-in
+  lets the path-tracking error of a long homing settle before stage 1.
 * Stage 1 (4.2.1, Fig. 5): plan to the stage-2 entry point (``stage2_offset``,
   5 m, in front), predict where the launcher will be after the tracking time
   T = L / u, re-plan to that, and repeat until the path's end moves less than
@@ -55,6 +57,7 @@ class GuidanceParams:
     homing_offset: float = 10.0    # homing ends this far in front of the launcher [m] (paper)
     stage2_offset: float = 5.0     # stage 2 starts this far in front [m] (paper)
     retry_offset: float = 30.0     # a go-around aims this far in front [m]
+    run_in_offset: float = 30.0    # homing ends here on the axis; a straight run-in follows to homing_offset
     replan_tol: float = 0.01       # stage-1 prediction converged [m]
     max_replans: int = 20
     heave_amplitude: float = 0.25  # known heave [m] (paper 5.2)
@@ -137,6 +140,7 @@ class DockingGuidance:
         self.p = params
         self.log = GuidanceLog(phase=start_phase)
         self.follower = None
+        self._run_in = False
         self._vz_prev = None
         self._az = 0.0
         self._z_mean = None
@@ -223,21 +227,21 @@ class DockingGuidance:
         direction = vel / max(speed, 1e-6)
         phase = self.log.phase
 
-        if phase == Phase.HOMING and self.follower is None:
-            self._plan_predicted(pos, direction, launcher, self.p.homing_offset,
+        if phase == Phase.HOMING and self.follower is None and not self._run_in:
+            self._plan_predicted(pos, direction, launcher, self.p.run_in_offset,
                                  self._entry_tangent(launcher), self.p.u_home, (1, 2))
         if phase == Phase.STAGE1 and self.follower is None:
             self._enter_stage1(pos, direction, launcher)
 
-        if self.log.phase in (Phase.HOMING, Phase.STAGE1, Phase.RETRY):
+        if self.log.phase in (Phase.HOMING, Phase.STAGE1, Phase.RETRY) and not self._run_in:
             u_ref = self.p.u_home if self.log.phase != Phase.STAGE1 else self.p.u_dock
             ref, dist, at_end = self.follower.reference(pos, max(speed, 0.5), u_ref)
             self.log.path_error = dist
             if at_end:
                 if self.log.phase == Phase.STAGE1:
                     self.log.phase = Phase.STAGE2
-                else:                        # homing or a go-around done: dock
-                    self._enter_stage1(pos, direction, launcher)
+                else:                        # homing or a go-around done: run in on the axis
+                    self._run_in, self.follower = True, None
             return ref
 
         # stage 2 and docked: the docking axis through the moving docking point
@@ -251,8 +255,13 @@ class DockingGuidance:
         self.log.path_error = float(np.linalg.norm(off_axis))
         # there is no cage contact model: once docked the vehicle keeps flying
         # the axis line at the docking speed (REMUS has no trim below ~1 m/s)
-        u_ref = self.p.u_dock
+        u_ref = self.p.u_home if self._run_in else self.p.u_dock
         ref = TrackReference(u_ref, tuple(L), launcher.psi, 0.0, 0.0, 0.0, tuple(vL), acc, jerk)
+        if self._run_in:
+            if (L - pos) @ axis <= self.p.homing_offset:      # 10 m in front: dock
+                self._run_in = False
+                self._enter_stage1(pos, direction, launcher)
+            return ref
         if self.log.phase == Phase.STAGE2:
             nose = pos + self.p.nose_offset * R[:, 0]
             if (L - nose) @ axis <= 0.0:
