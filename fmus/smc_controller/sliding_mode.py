@@ -163,9 +163,9 @@ class SlidingModeController:
         Returns
         -------
         dict
-            mode -> (e, e_dot_known, tracked).  e_dot_known holds the
-            kinematic entries of e_dot and 0 for the body velocities (those
-            come from the model), tracked is the error the integral integrates.
+            mode -> (e, e_dot_known, tracked, nu_coef): e_dot = e_dot_known +
+            nu_coef @ nu_dot, where nu_dot (the body accelerations) comes from
+            the model; tracked is the error the integral state integrates.
         """
         u, v, w, p, q, r = y[0:6]
         phi, theta, psi = y[9], y[10], y[11]
