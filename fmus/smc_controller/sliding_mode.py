@@ -128,12 +128,29 @@ class SlidingModeController:
                 A_m, B_m = with_integral(A_m, B_m, mode)
             self.surfaces[mode.name] = sliding_surface(
                 A_m, B_m, gains.mode(mode.name).poles, rate_index=mode.states.index(mode.rate))
+        self._k_alpha, self._k_beta = self._quasi_steady_flow_angles()
         fin_cols = [CONTROL_INPUTS.index(k) for k in ("delta_s", "delta_r", "delta_rol")]
         # fin effectiveness per u^2, at the design speed
         self._B_fin = self.B[:6, fin_cols] / gains.u_design**2
         trim_act = actuators_from_controls([self.trim.n, 2 * self.trim.delta_s,
                                              self.trim.delta_r, 0.0])
         self.reset(trim_act)
+
+    def _quasi_steady_flow_angles(self):
+        """w per q and v per r in a steady pitching or turning manoeuvre (linear model).
+
+        Turning the flight path needs lift from the hull, so the angle of attack
+        follows the path's curvature: alpha ~ (w/q) gamma_dot / U.  On a path whose
+        curvature changes (the heave) the pitch rate must lead the flight-path
+        rate by alpha_dot; likewise the yaw rate lags the course rate by beta_dot.
+        """
+        A, B = self.A, self.B
+        pairs = {}
+        for rows, state, inp, rate in (((2, 4), 2, 1, 4), ((1, 5), 1, 2, 5)):
+            M = np.array([[A[i, state], B[i, inp]] for i in rows])
+            rhs = -np.array([A[i, rate] for i in rows])
+            pairs[state] = np.linalg.solve(M, rhs)[0]
+        return pairs[2], pairs[1]
 
     def reset(self, actuators):
         """Start with the actuators at ``actuators`` = [n, delta_r, delta_sp, delta_ss]."""
@@ -202,11 +219,13 @@ class SlidingModeController:
         k_psi = 1.0 / (U_h * math.sqrt(1.0 - cs * cs))
         r_d = ref.psi_rate + an * k_psi
         r_d_dot = jn * k_psi
+        r_d -= self._k_beta * r_d_dot / U_h         # the sideslip's rate
         sg = min(max(math.sin(ref.gamma) - vr[2] / U, -0.9), 0.9)
         gam_d = math.asin(sg)
         k_th = 1.0 / (U * math.sqrt(1.0 - sg * sg))
         q_d = ref.gamma_rate - ar[2] * k_th
         q_d_dot = -jr[2] * k_th
+        q_d += self._k_alpha * q_d_dot / U          # the angle of attack's rate, see above
         e_z, e_y = min(max(ez, -emax), emax), min(max(ey, -emax), emax)
         zero = np.zeros(3)
         # per state: (error, known part of its rate, coefficients of its rate on
