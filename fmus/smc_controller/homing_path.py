@@ -61,6 +61,7 @@ class CubicPath:
     length: float = 0.0
     min_radius: float = 0.0      # on the fine grid [m]
     min_speed: float = 0.0       # min |r'| relative to the segment chord
+    max_climb: float = 0.0       # largest |climb angle| on the fine grid [rad]
     success: bool = False
     message: str = ""
 
@@ -86,15 +87,18 @@ class CubicPath:
 
 def _check(path, rho, fine):
     tau = np.linspace(0.0, 1.0, fine)
-    kmax, vmin = 0.0, math.inf
+    kmax, vmin, climb = 0.0, math.inf, 0.0
     for coef in path.segments:
         kappa, speed = segment_curvature(coef, tau)
+        d1 = _derivs(coef, tau)[0]
+        climb = max(climb, float(np.max(np.abs(d1[:, 2]) / np.maximum(speed, 1e-12))))
         chord = np.linalg.norm(coef[0] + coef[1] + coef[2])   # r(1) - r(0)
         kmax = max(kmax, kappa.max())
         vmin = min(vmin, speed.min() / max(chord, 1e-9))
     path.length = sum(segment_length(c) for c in path.segments)
     path.min_radius = 1.0 / kmax if kmax > 0 else math.inf
     path.min_speed = vmin
+    path.max_climb = math.asin(min(climb, 1.0))
     return path
 
 
@@ -113,7 +117,7 @@ def _segments(x, p0, t0, p1, t1, n_seg):
 
 
 def plan_homing_path(p0, t0, p1, t1, rho=6.0, segments=(1, 2), samples=201, fine=2001,
-                     min_speed=0.2):
+                     min_speed=0.2, max_climb=math.radians(15.0)):
     """Minimum-length cubic path from (p0, heading t0) to (p1, heading t1), radius >= rho.
 
     Parameters
@@ -125,6 +129,9 @@ def plan_homing_path(p0, t0, p1, t1, rho=6.0, segments=(1, 2), samples=201, fine
     samples : int              curvature constraints per segment in the SQP
     fine : int                 samples per segment of the final check
     min_speed : float          |r'| >= min_speed x chord at every sample (no near-cusps)
+    max_climb : float          |climb angle| <= max_climb at every sample [rad]: without it
+                               the shortest turn-around can be a vertical loop, through
+                               the surface
 
     Returns
     -------
@@ -150,7 +157,10 @@ def plan_homing_path(p0, t0, p1, t1, rho=6.0, segments=(1, 2), samples=201, fine
                 kappa, speed = segment_curvature(c, tau)
                 seg_chord = max(np.linalg.norm(c[0] + c[1] + c[2]), 1e-9)
                 # 1.002 rho: a hair of margin so the fine-grid check holds too
-                out += [1.0 - 1.002 * rho * kappa, speed / seg_chord - min_speed]
+                d1 = _derivs(c, tau)[0]
+                climb = np.abs(d1[:, 2]) / np.maximum(speed, 1e-12)
+                out += [1.0 - 1.002 * rho * kappa, speed / seg_chord - min_speed,
+                        math.sin(max_climb) - climb]
             return np.concatenate(out)
 
         if n_seg == 1:
@@ -166,14 +176,15 @@ def plan_homing_path(p0, t0, p1, t1, rho=6.0, segments=(1, 2), samples=201, fine
                              mid + off * chord * side, psi_d + dpsi, 0.0]
                        for off, dpsi in ((0.0, 0.0), (0.4, 0.8), (-0.4, -0.8), (0.8, 1.6), (-0.8, -1.6))]
             bounds = ([(0.05 * chord, 4 * chord)] * 4 + [(None, None)] * 3
-                      + [(None, None), (-1.2, 1.2)])
+                      + [(None, None), (-max_climb, max_climb)])
         for x0 in guesses:
             sol = minimize(objective, x0, method="SLSQP", bounds=bounds,
                            constraints=[{"type": "ineq", "fun": constraints}],
                            options={"maxiter": 300, "ftol": 1e-9})
             cand = _check(CubicPath(unpack(sol.x)), rho, fine)
             cand.success = bool(cand.min_radius >= rho * (1 - 1e-3)
-                                and cand.min_speed >= min_speed * (1 - 1e-3))
+                                and cand.min_speed >= min_speed * (1 - 1e-3)
+                                and cand.max_climb <= max_climb * (1 + 1e-3))
             cand.message = f"{n_seg} segment(s): {sol.message}"
             if best is None or (cand.success, -cand.length) > (best.success, -best.length):
                 best = cand
