@@ -32,15 +32,20 @@ def test_stage1_prediction_converges():
     """Re-planning on the predicted launcher position converges in a few iterations (paper Fig. 5)."""
     g = DockingGuidance(GuidanceParams(), Phase.STAGE1)
     lm = LauncherMotion(X0=10.0, Z0=10.0, vy=0.2)
-    L = LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.0)
-    g._observe(L, 0.1)
-    g._enter_stage1(np.array([0.0, 0.0, 10.0]), np.array([1.0, 0.0, 0.0]), L)
+    g._observe(LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.0), 0.1)
+    L = LauncherState(docking_point(lm, 0.1), docking_velocity(lm, 0.1), 0.0)
+    g._observe(L, 0.1)                 # the heave's mean takes two samples
+    g._enter_stage1(np.array([0.0, 0.0, 10.0]), np.array([2.0, 0.0, 0.0]), L)
     assert g.log.phase == Phase.STAGE1
     assert 1 <= g.log.replans[-1] <= 5
     end = g.follower.end
     T = g.follower.path.length / g.p.u_dock
-    expected = g.predict(L, T) - g.p.stage2_offset * L.axis
+    # the stage-2 entry point where the launcher will be after T, at the heave's mean depth,
+    # moved back across the axis by the nose's offset
+    expected = (g.predict(L, T, heave=False) - g.p.stage2_offset * L.axis
+                - g._nose_shift(L, g.p.u_dock, np.zeros(3), T, heave=False)[0])
     assert np.linalg.norm(end - expected) < 2 * g.p.replan_tol
+    assert expected[2] == pytest.approx(10.0, abs=1e-9)     # the heave's mean is Z0
 
 
 def test_judgement_sends_a_bad_start_on_a_go_around():
@@ -49,8 +54,9 @@ def test_judgement_sends_a_bad_start_on_a_go_around():
     L = LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.0)
     g._observe(L, 0.1)
     # 3 m in front of the entry point but heading 80 deg off: inside a turning circle
-    g._enter_stage1(np.array([0.0, 0.0, 10.0]), np.array([math.cos(1.4), math.sin(1.4), 0.0]), L)
+    g._enter_stage1(np.array([0.0, 0.0, 10.0]), 2.0 * np.array([math.cos(1.4), math.sin(1.4), 0.0]), L)
     assert g.log.phase == Phase.RETRY and g.log.judgement_failures == 1
     assert g.follower.path.success                        # the go-around path keeps the 6 m radius
-    retry_point = g.predict(L, 0.0) - g.p.retry_offset * L.axis
+    # a launcher that does not drift: the go-around ends 30 m in front, at the heave's mean
+    retry_point = np.array([8.0 - g.p.retry_offset, 0.0, 10.0])
     assert np.linalg.norm(g.follower.end - retry_point) < 1e-6

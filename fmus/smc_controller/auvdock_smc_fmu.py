@@ -28,7 +28,8 @@ _GUIDANCE = (("u_home", "m/s", 0.8, 2.6, "homing speed"), ("u_dock", "m/s", 0.8,
              ("heave_amplitude", "m", 0.0, 5.0, "known launcher heave amplitude"),
              ("heave_period", "s", 0.5, 60.0, "known launcher heave period"),
              ("capture_radius", "m", 0.01, 2.0, "docked: nose within this of the docking axis"),
-             ("align_tol", "rad", 0.01, 1.0, "docked: approach direction and pitch within this"))
+             ("align_tol", "rad", 0.01, 1.0, "docked: approach direction within this of the axis"),
+             ("pitch_tol", "rad", 0.01, 1.0, "docked: hull pitch within this"))
 
 
 class SmcController(CheckedSlave):
@@ -143,7 +144,7 @@ class SmcController(CheckedSlave):
             launcher = LauncherState(np.array([self.launcher_X, self.launcher_Y, self.launcher_Z]),
                                      np.array([self.launcher_vx, self.launcher_vy, self.launcher_vz]),
                                      self.launcher_psi)
-            ref = self._guidance.reference(y, launcher, h)
+            ref = self._guidance.reference(y, launcher, h, current)
             log = self._guidance.log
             self._phase, self._docked, self._path_error = int(log.phase), bool(log.docked), log.path_error
         self._ref_point = tuple(float(v) for v in ref.point)

@@ -15,15 +15,22 @@ Phases (the ``phase`` output of the controller FMU)::
   ``replan_tol``.  Before planning, the failure judgement (sec. 6) is made; if
   docking is not possible a retry path is flown to ``retry_offset`` in front
   of the launcher (a go-around) and stage 1 starts again.
+  Paths are planned at the heave's mean depth; the stage-1 path is flown in
+  the heaving frame (the known heave added to it), so that stage 2 takes over
+  from a vehicle that already follows the heave.
 * Stage 2 (4.2.2): no path; the SMC tracks the docking axis through the
   docking point in real time, its drift and heave fed forward (the heave
-  amplitude and period are taken as known, as in the paper's simulation).
+  period is taken as known, as in the paper's simulation; its mean depth is
+  estimated from the launcher's vertical velocity).
+* Throughout docking the CB's reference is the axis moved back by the nose's
+  offset across it, so that the nose, crabbed into the cross flow and pitched
+  with the heave, flies the axis.
 * Docked: the nose reaches the docking point's plane within ``capture_radius``
   of the axis, with the approach direction (velocity relative to the cage) and
-  the pitch within ``align_tol`` of the axis; a nose that arrives outside these
+  the pitch within ``align_tol`` and ``pitch_tol`` of the axis; a nose that arrives outside these
   is a failed docking and starts a retry.
 """
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import IntEnum
 import math
 
@@ -31,6 +38,12 @@ import numpy as np
 
 from .docking_judgement import docking_possible
 from .homing_path import plan_homing_path, unit_vector
+
+
+def unit(v):
+    """v / |v|."""
+    v = np.asarray(v, float)
+    return v / np.linalg.norm(v)
 from .sliding_mode import TrackReference
 
 __all__ = ["Phase", "GuidanceParams", "LauncherState", "PathFollower", "DockingGuidance"]
@@ -64,7 +77,11 @@ class GuidanceParams:
     heave_period: float = 7.0      # [s]
     nose_offset: float = 0.665     # nose ahead of the CB [m] (REMUS length / 2)
     capture_radius: float = 0.10   # docked: nose within this of the axis [m]
-    align_tol: float = math.radians(10.0)   # docked: heading and pitch error [rad]
+    align_tol: float = math.radians(10.0)   # docked: approach direction off the axis [rad]
+    # docked: hull pitch [rad].  Holding a heaving axis (0.22 m/s) in 0.2 m/s of
+    # vertical current the hull must point up to atan(0.42 / 2.2) = 11 deg off
+    # the horizontal through the water, plus its angle of attack
+    pitch_tol: float = math.radians(15.0)
 
 
 @dataclass
@@ -141,23 +158,44 @@ class DockingGuidance:
         self.log = GuidanceLog(phase=start_phase)
         self.follower = None
         self._run_in = False
+        self._current = np.zeros(3)
+        self._heave_known = False
         self._vz_prev = None
-        self._az = 0.0
         self._z_mean = None
 
     # -- launcher prediction -------------------------------------------------
     def _observe(self, launcher, h):
-        omega = 2 * math.pi / self.p.heave_period
-        if self._vz_prev is not None:
-            self._az = (launcher.velocity[2] - self._vz_prev) / h
-        self._vz_prev = launcher.velocity[2]
-        # harmonic heave: a = -omega^2 (Z - Z_mean)
-        self._z_mean = launcher.position[2] + self._az / omega**2
+        """Estimate the heave's mean depth from two samples of the docking point's vz.
 
-    def predict(self, launcher, T):
-        """Docking point after T seconds: drift extrapolated, heave taken about its mean."""
+        For harmonic heave of known period, vz(t) = vz(t-h) cos wh - zc(t-h) w sin wh
+        gives the excursion zc about the mean exactly, without its amplitude.
+        """
+        w = 2 * math.pi / self.p.heave_period
+        vz = launcher.velocity[2]
+        if self._vz_prev is None:
+            zc = 0.0
+        else:
+            c, s = math.cos(w * h), math.sin(w * h)
+            zc_prev = (self._vz_prev * c - vz) / (w * s)
+            zc = zc_prev * c + self._vz_prev / w * s
+        self._heave_known = self._vz_prev is not None
+        self._vz_prev = vz
+        self._z_mean = launcher.position[2] - zc
+
+    def _heave(self, launcher, T):
+        """Heave excursion about the mean and its rate, T seconds ahead."""
+        w = 2 * math.pi / self.p.heave_period
+        zc = launcher.position[2] - (self._z_mean if self._z_mean is not None else launcher.position[2])
+        vz = launcher.velocity[2]
+        c, s = math.cos(w * T), math.sin(w * T)
+        return zc * c + vz / w * s, vz * c - zc * w * s
+
+    def predict(self, launcher, T, heave=True):
+        """Docking point after T seconds: drift extrapolated, the known-period heave
+        propagated (or, with ``heave=False``, the mean depth)."""
         p = launcher.position + T * np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
-        p[2] = self._z_mean if self._z_mean is not None else launcher.position[2]
+        zc = self._heave(launcher, T)[0] if heave else 0.0
+        p[2] = (self._z_mean if self._z_mean is not None else launcher.position[2]) + zc
         return p
 
     # -- planning ---------------------------------------------------------------
@@ -167,58 +205,130 @@ class DockingGuidance:
         self.follower = PathFollower(path)
         return path
 
-    def _entry_tangent(self, launcher):
-        # to stay on a drifting axis the ground course must carry the drift:
-        # u_dock along the axis plus the launcher's velocity across it
-        axis = launcher.axis
-        v = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
-        across = v - (v @ axis) * axis
-        t = self.p.u_dock * axis + across
-        return t / np.linalg.norm(t)
+    def _ground_velocity(self, launcher, u, T, heave=True):
+        """Ground velocity that holds the vehicle on the drifting (and heaving) axis T s ahead.
 
-    def _plan_predicted(self, position, direction, launcher, offset, tangent, speed, segments):
+        u along the axis plus the cage's velocity across it.
+        """
+        axis = launcher.axis
+        vz = self._heave(launcher, T)[1] if heave else 0.0
+        v = np.array([launcher.velocity[0], launcher.velocity[1], vz])
+        return u * axis + v - (v @ axis) * axis
+
+    def _nose_shift(self, launcher, u, current, T=0.0, heave=True):
+        """Offset of the nose across the axis when the vehicle holds it, and its rate and acceleration.
+
+        The hull points along its velocity through the water (ground velocity
+        minus current), so crabbing into a cross current or climbing with the
+        heave puts the nose nose_offset * sin(angle) off the CB's track: 12 cm at
+        10 deg.  The CB tracks the axis moved back by this offset, so the nose
+        flies the axis.  It is computed from the references, not the measured
+        attitude: feeding the attitude back into the reference destabilises
+        the steering.
+        """
+        axis, w = launcher.axis, 2 * math.pi / self.p.heave_period
+        d = self._ground_velocity(launcher, u, T, heave) - np.asarray(current, float)
+        nd = float(np.linalg.norm(d))
+        n = d / nd
+        zc, vz = self._heave(launcher, T) if heave else (0.0, 0.0)
+        d1, d2 = np.array([0.0, 0.0, -w**2 * zc]), np.array([0.0, 0.0, -w**2 * vz])
+        n1 = (d1 - n * (n @ d1)) / nd
+        n2 = (d2 - n * (n @ d2)) / nd       # products of first derivatives dropped: 1e-3 m/s^2
+        perp = lambda v: self.p.nose_offset * (v - (v @ axis) * axis)
+        return perp(n), perp(n1), perp(n2)
+
+    def _plan_predicted(self, position, direction, launcher, offset, speed, segments):
         """Plan to `offset` in front of where the launcher will be when the path is flown.
 
         The tracking time T = L / speed of each plan moves the target; re-plan
         until the end point moves less than ``replan_tol`` (paper Fig. 5).
         """
         axis, T, iters = launcher.axis, 0.0, 0
-        target = self.predict(launcher, T) - offset * axis
+
+        # paths are planned at the heave's mean depth: stage 1 adds the heave
+        # to its path as it flies it (see _heave_frame)
+        def tangent(T):
+            v = self._ground_velocity(launcher, self.p.u_dock, T, heave=False)
+            return v / np.linalg.norm(v)
+
+        def end(T):       # where the CB must be for the nose to be on the axis
+            return (self.predict(launcher, T, heave=False) - offset * axis
+                    - self._nose_shift(launcher, self.p.u_dock, self._current, T, heave=False)[0])
+
+        target = end(T)
         for iters in range(1, self.p.max_replans + 1):
-            path = self._plan(position, direction, target, tangent, segments=segments)
+            path = self._plan(position, direction, target, tangent(T), segments=segments)
             T = path.length / speed
-            new_target = self.predict(launcher, T) - offset * axis
+            new_target = end(T)
             moved = float(np.linalg.norm(new_target - target))
             target = new_target
             if moved < self.p.replan_tol:
                 break
-        self._plan(position, direction, target, tangent, segments=segments)
+        self._plan(position, direction, target, tangent(T), segments=segments)
         return iters
 
-    def _plan_stage1(self, position, direction, launcher):
-        iters = self._plan_predicted(position, direction, launcher, self.p.stage2_offset,
-                                     self._entry_tangent(launcher), self.p.u_dock, (1,))
+    def _plan_stage1(self, position, velocity, launcher):
+        # planned in the heaving frame it is flown in: from where the vehicle is
+        # relative to the heave, moving as it does relative to it
+        o, o1, _, _ = self._heave_frame(launcher, self.p.u_dock)
+        iters = self._plan_predicted(position - o, unit(velocity - o1), launcher,
+                                     self.p.stage2_offset, self.p.u_dock, (1,))
         self.log.replans.append(iters)
 
     def _start_retry(self, position, direction, launcher):
         self.log.phase = Phase.RETRY
         self._plan_predicted(position, direction, launcher, self.p.retry_offset,
-                             self._entry_tangent(launcher), self.p.u_home, (1, 2))
+                             self.p.u_home, (1, 2))
 
-    def _enter_stage1(self, position, direction, launcher):
+    def _enter_stage1(self, position, velocity, launcher):
         self.log.attempts += 1
         entry = self.predict(launcher, 0.0) - self.p.stage2_offset * launcher.axis
+        direction = unit(velocity)
         possible, _ = docking_possible(position, direction, entry, self.p.rho)
         if not possible:
             self.log.judgement_failures += 1
             self._start_retry(position, direction, launcher)
             return
         self.log.phase = Phase.STAGE1
-        self._plan_stage1(position, direction, launcher)
+        self._plan_stage1(position, velocity, launcher)
+
+    def _heave_frame(self, launcher, u):
+        """Offset of the heaving axis from its mean, with its rate, acceleration and jerk.
+
+        The heave excursion, less the change it makes to the nose shift: the
+        CB reference that keeps the nose on the heaving axis is the one for
+        the mean axis plus this offset.
+        """
+        w = 2 * math.pi / self.p.heave_period
+        zc, vz = self._heave(launcher, 0.0)
+        s, s1, s2 = self._nose_shift(launcher, u, self._current)
+        s0 = self._nose_shift(launcher, u, self._current, heave=False)[0]
+        ez = np.array([0.0, 0.0, 1.0])
+        return zc * ez - (s - s0), vz * ez - s1, -w**2 * zc * ez - s2, -w**2 * vz * ez
+
+    def _axis_reference(self, launcher, u_ref):
+        """The moving docking axis as a TrackReference for the CB (the nose on the axis)."""
+        o, o1, o2, o3 = self._heave_frame(launcher, u_ref)
+        mean = (self.predict(launcher, 0.0, heave=False)
+                - self._nose_shift(launcher, u_ref, self._current, heave=False)[0])
+        drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        return TrackReference(u_ref, tuple(mean + o), launcher.psi, 0.0, 0.0, 0.0,
+                              tuple(drift + o1), tuple(o2), tuple(o3))
 
     # -- the step -----------------------------------------------------------------
-    def reference(self, y, launcher, h):
-        """The TrackReference for the SMC at this step, from the measured state y (12)."""
+    def reference(self, y, launcher, h, current=(0.0, 0.0, 0.0)):
+        """The TrackReference for the SMC at this step.
+
+        Parameters
+        ----------
+        y : array_like, shape (12,)
+            Measured state (u v w p q r X Y Z phi theta psi).
+        launcher : LauncherState
+        h : float
+            Control step [s].
+        current : array_like, shape (3,)
+            Water velocity at the vehicle [m/s, NED].
+        """
         from auvdock_plant.kinematics import rotation_zyx
         self._observe(launcher, h)
         R = rotation_zyx(y[9], y[10], y[11])
@@ -226,16 +336,30 @@ class DockingGuidance:
         speed = float(np.linalg.norm(vel))
         direction = vel / max(speed, 1e-6)
         phase = self.log.phase
+        self._current = np.asarray(current, float)
+        if not self._heave_known:
+            # the heave's mean needs two samples of the launcher; hold the
+            # present motion for this one step rather than plan on a guess
+            vh = math.hypot(vel[0], vel[1])
+            return TrackReference(float(y[0]), tuple(pos), math.atan2(vel[1], vel[0]),
+                                  math.atan2(-vel[2], vh))
 
         if phase == Phase.HOMING and self.follower is None and not self._run_in:
             self._plan_predicted(pos, direction, launcher, self.p.run_in_offset,
-                                 self._entry_tangent(launcher), self.p.u_home, (1, 2))
+                                 self.p.u_home, (1, 2))
         if phase == Phase.STAGE1 and self.follower is None:
-            self._enter_stage1(pos, direction, launcher)
+            self._enter_stage1(pos, vel, launcher)
 
         if self.log.phase in (Phase.HOMING, Phase.STAGE1, Phase.RETRY) and not self._run_in:
-            u_ref = self.p.u_home if self.log.phase != Phase.STAGE1 else self.p.u_dock
-            ref, dist, at_end = self.follower.reference(pos, max(speed, 0.5), u_ref)
+            if self.log.phase == Phase.STAGE1:
+                # the docking path is flown in the heaving frame, so that the
+                # vehicle already follows the heave when stage 2 takes over
+                o, o1, o2, o3 = self._heave_frame(launcher, self.p.u_dock)
+                ref, dist, at_end = self.follower.reference(pos - o, max(speed, 0.5), self.p.u_dock)
+                ref = replace(ref, point=tuple(np.asarray(ref.point) + o), velocity=tuple(o1),
+                              acceleration=tuple(o2), jerk=tuple(o3))
+            else:
+                ref, dist, at_end = self.follower.reference(pos, max(speed, 0.5), self.p.u_home)
             self.log.path_error = dist
             if at_end:
                 if self.log.phase == Phase.STAGE1:
@@ -245,22 +369,19 @@ class DockingGuidance:
             return ref
 
         # stage 2 and docked: the docking axis through the moving docking point
-        omega = 2 * math.pi / self.p.heave_period
         L, vL, axis = launcher.position, launcher.velocity, launcher.axis
-        zc = L[2] - (self._z_mean if self._z_mean is not None else L[2])
-        acc = (0.0, 0.0, -omega**2 * zc)
-        jerk = (0.0, 0.0, -omega**2 * vL[2])
-        rel = pos - L
-        off_axis = rel - (rel @ axis) * axis
-        self.log.path_error = float(np.linalg.norm(off_axis))
         # there is no cage contact model: once docked the vehicle keeps flying
         # the axis line at the docking speed (REMUS has no trim below ~1 m/s)
         u_ref = self.p.u_home if self._run_in else self.p.u_dock
-        ref = TrackReference(u_ref, tuple(L), launcher.psi, 0.0, 0.0, 0.0, tuple(vL), acc, jerk)
+        shift = self._nose_shift(launcher, u_ref, self._current)[0]
+        rel = pos + shift - L
+        off_axis = rel - (rel @ axis) * axis
+        self.log.path_error = float(np.linalg.norm(off_axis))
+        ref = self._axis_reference(launcher, u_ref)
         if self._run_in:
             if (L - pos) @ axis <= self.p.homing_offset:      # 10 m in front: dock
                 self._run_in = False
-                self._enter_stage1(pos, direction, launcher)
+                self._enter_stage1(pos, vel, launcher)
             return ref
         if self.log.phase == Phase.STAGE2:
             nose = pos + self.p.nose_offset * R[:, 0]
@@ -274,7 +395,7 @@ class DockingGuidance:
                 self.log.lateral_offset_at_docking = lateral
                 self.log.approach_error_at_docking = approach_err
                 if (lateral <= self.p.capture_radius and approach_err <= self.p.align_tol
-                        and abs(y[10]) <= self.p.align_tol):
+                        and abs(y[10]) <= self.p.pitch_tol):
                     self.log.phase, self.log.docked = Phase.DOCKED, True
                 else:
                     self._start_retry(pos, direction, launcher)
