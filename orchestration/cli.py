@@ -43,11 +43,11 @@ def _cmd_run(args):
         build_all(out, fmus=sc.fmus, scenarios=[sc.name])
     overrides = dict(args.set)
     if args.current is not None:
-        if sc.name != "docking":
-            print("error: --current applies to the docking scenario", file=sys.stderr)
+        from .scenarios import DOCKING_SCENARIOS, docking_current
+        if sc.name not in DOCKING_SCENARIOS:
+            print("error: --current applies to the docking scenarios", file=sys.stderr)
             return 2
-        from .scenarios import docking_current
-        overrides.update(docking_current(args.current))
+        overrides.update(docking_current(args.current, sc.name))
     settings = SimulationSettings(step_size=args.step, stop_time=args.stop_time,
                                   coupling=args.coupling, output=out / f"{sc.name}.csv",
                                   progress=_progress, parameters=overrides)

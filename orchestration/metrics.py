@@ -94,6 +94,14 @@ def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", 
     out[f"max_path_error_after_{after:.0f}s_m"] = (float(res[f"{ctrl}.path_error"][sel].max())
                                                    if sel.any() else None)
     out["max_path_error_m"] = float(res[f"{ctrl}.path_error"][:k_end + 1].max())
+    phase = res[f"{ctrl}.phase"][:k_end + 1].astype(int)
+    perr = res[f"{ctrl}.path_error"][:k_end + 1]
+    names = {1: "homing", 2: "stage1", 3: "stage2", 5: "retry"}
+    out["max_path_error_by_phase_m"] = {names[p]: float(perr[phase == p].max())
+                                        for p in names if (phase == p).any()}
+    entered = np.flatnonzero(np.diff(phase) != 0) + 1
+    out["docking_attempts"] = int(np.sum(phase[entered] == 2) + (phase[0] == 2))
+    out["go_arounds"] = int(np.sum(phase[entered] == 5))
     if docked.any():
         k = k_end
         out["t_docked_s"] = float(t[k])

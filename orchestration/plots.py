@@ -219,7 +219,8 @@ def plot_docking(res, out_dir, plant="plant", ctrl="controller", launcher="launc
     ax = fig.add_subplot(projection="3d")
     ax.plot(P("X"), P("Y"), P("Z"), label="AUV")
     ax.plot(L("X"), L("Y"), L("Z"), label="docking point")
-    ax.plot(C("X_ref"), C("Y_ref_out"), C("Z_ref_out"), ":", label="reference")
+    # the reference outputs exist from the first step on: skip the t0 row
+    ax.plot(C("X_ref")[1:], C("Y_ref_out")[1:], C("Z_ref_out")[1:], ":", label="reference")
     ax.invert_zaxis()
     ax.set_xlabel("X north [m]")
     ax.set_ylabel("Y east [m]")

@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 import math
 from pathlib import Path
 
+import numpy as np
+
 from fmpy import read_model_description
 
 from .build import build_fmu, package_dir
@@ -117,8 +119,38 @@ def _lane_change_figures(res, out_dir, system):
     return plot_lane_change(res, out_dir, _controller_refs(system))
 
 
+def _steady_flight_attitude(u, ground_velocity, current):
+    """Heading and pitch offset [rad] of a vehicle in trim at u through the water
+    whose ground velocity points along ``ground_velocity`` in ``current`` [m/s, NED].
+
+    The hull points along its velocity through the water: it crabs into a cross
+    current and pitches into a vertical one.
+    """
+    g = np.asarray(ground_velocity, float)
+    c = np.asarray(current, float)
+    g = g / np.linalg.norm(g)
+    # |k g - c| = u for the ground speed k: the water-relative speed stays u
+    k = g @ c + math.sqrt((g @ c) ** 2 - c @ c + u * u)
+    d = k * g - c
+    return math.atan2(d[1], d[0]), -math.asin(d[2] / np.linalg.norm(d))
+
+
+def _docking_start(current, u0=2.0, heave_amplitude=0.25, heave_period=7.0):
+    """Plant start overrides for the docking run: on the axis, in steady flight.
+
+    The vehicle arrives as homing leaves it: holding the drifting, heaving
+    docking axis (ground velocity along the axis plus the cage's drift and
+    heave rate at t0), in trim through the water.
+    """
+    from auvdock_plant.trim import trim_at_speed
+    vz0 = heave_amplitude * 2 * math.pi / heave_period       # heave phase 0: at the mean, sinking
+    psi, dtheta = _steady_flight_attitude(u0, (u0, current, vz0), (0.0, -current, -current))
+    return {"plant.psi_0": psi, "plant.theta_0": float(trim_at_speed(u0).theta) + dtheta}
+
+
 def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0,
-                    start_phase=2, start_xy_psi=None, u_dock=2.2):
+                    start_phase=2, start_xy_psi=None, u_dock=2.2, name="docking",
+                    stop_time=60.0):
     """Paper 5.2: the AUV 10 m in front of the launcher; current toward -Y and -Z.
 
     "0.2 m/s toward negative Y and Z" is read as the components: current
@@ -127,12 +159,17 @@ def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0
     and heaves 0.25 m at 7 s.  The docking axis points north (the AUV enters
     moving north).
 
+    Without ``start_xy_psi`` the vehicle starts on the axis in steady flight
+    (:func:`_docking_start`); with it, in level trim at (X, Y, psi).
+
     The controller docks at 2.2 m/s with its integral states off (``e_int``
     = 0): the whole approach lasts about 5 s, too short for an integral to
     help, and its lag costs centimetres at the cage.
     """
     X, Y, psi = start_xy_psi or (0.0, 0.0, 0.0)
     plant = _plant_at_trim(fmu_paths, u0, X, Y, Z0, psi)
+    if start_xy_psi is None:
+        plant.parameters.update({k.split(".", 1)[1]: v for k, v in _docking_start(current, u0).items()})
     ctrl = Component("controller", "resources/SmcController.fmu",
                      fmu_connectors(fmu_paths["SmcController"]),
                      {"mode": 1, "start_phase": int(start_phase), "u_dock": float(u_dock),
@@ -144,7 +181,23 @@ def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0
     wires = (connect_by_name(plant, ctrl) + connect_by_name(ctrl, plant)
              + connect_by_name(launcher, plant) + connect_by_name(launcher, ctrl)
              + connect_by_name(plant, launcher))
-    return System("docking", [plant, ctrl, launcher], wires, 0.0, 60.0)
+    return System(name, [plant, ctrl, launcher], wires, 0.0, stop_time)
+
+
+def _homing_docking_system(fmu_paths):
+    """Homing from 112 m away, facing away from the launcher at 200 deg, then docking."""
+    return _docking_system(fmu_paths, start_phase=1, start_xy_psi=(-90.0, -50.0, math.radians(200.0)),
+                           name="homing-docking", stop_time=200.0)
+
+
+def _docking_retry_system(fmu_paths):
+    """A start from which docking is not possible: 8 m in front but heading 80 deg off the axis.
+
+    The failure judgement (paper sec. 6) refuses, the go-around is flown, and
+    the next approach docks.
+    """
+    return _docking_system(fmu_paths, start_distance=8.0, start_xy_psi=(0.0, 0.0, math.radians(80.0)),
+                           name="docking-retry", stop_time=120.0)
 
 
 def _docking_metrics(res, system):
@@ -157,10 +210,13 @@ def _docking_figures(res, out_dir, system):
     return plot_docking(res, out_dir)
 
 
-def docking_current(current):
-    """Parameter overrides of the docking system for another current speed [m/s]."""
-    return {"launcher.drift_vy": current, "launcher.current_east": -current,
-            "launcher.current_down": -current}
+def docking_current(current, scenario="docking"):
+    """Parameter overrides of a docking system for another current speed [m/s]."""
+    out = {"launcher.drift_vy": current, "launcher.current_east": -current,
+           "launcher.current_down": -current}
+    if scenario == "docking":                  # its start is in steady flight in that current
+        out.update(_docking_start(current))
+    return out
 
 
 SCENARIOS = {
@@ -179,7 +235,19 @@ SCENARIOS = {
         "paper 5.2: docking from 10 m in front of a drifting, heaving launcher in a 0.2 m/s current",
         _docking_system, ("AuvPlant", "SmcController", "Launcher"), 60.0,
         _docking_metrics, _docking_figures),
+    "homing-docking": Scenario(
+        "homing-docking",
+        "homing from 112 m away facing away (200 deg), then two-stage docking, 0.2 m/s current",
+        _homing_docking_system, ("AuvPlant", "SmcController", "Launcher"), 200.0,
+        _docking_metrics, _docking_figures),
+    "docking-retry": Scenario(
+        "docking-retry",
+        "failure judgement: 8 m in front heading 80 deg off; go-around, then docking",
+        _docking_retry_system, ("AuvPlant", "SmcController", "Launcher"), 120.0,
+        _docking_metrics, _docking_figures),
 }
+
+DOCKING_SCENARIOS = ("docking", "homing-docking", "docking-retry")
 
 
 def build_all(out_dir, fmus=None, scenarios=None):

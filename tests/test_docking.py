@@ -1,9 +1,12 @@
-"""The docking scenario (paper 5.2) through the plant, controller and launcher FMUs.
+"""The docking scenarios through the plant, controller and launcher FMUs (paper 5.2 and sec. 6).
 
-Targets: docked within 60 s with the nose within 5 cm of the launcher's axis, at 0.1 and 0.2 m/s
-of current.  (The paper's "path error < 5 cm after the first 10 s" does not apply: the approach
-from 10 m in front ends in under 5 s; the README reports the path error of the approach.)
+Targets: docked within 60 s of the start of docking, with the nose within 5 cm of the launcher's
+axis (the paper's accuracy), at 0.1 and 0.2 m/s of current; the phases in their order.  The
+paper's "path error < 5 cm after the first 10 s" cannot apply to ``docking``: the approach from
+10 m in front ends in under 5 s; the README reports its path error.
 """
+import math
+
 import numpy as np
 import pytest
 
@@ -12,47 +15,85 @@ from auvdock.metrics import docking_metrics
 from auvdock.scenarios import docking_current
 from auvdock.ssp import read_ssp
 
+NOSE_TOLERANCE = 0.05      # m, paper 5.2
 
-def run_docking(built, current):
-    res = simulate(read_ssp(built["docking"]),
-                   SimulationSettings(stop_time=20.0, parameters=docking_current(current)))
+
+def run(built, scenario, current, stop_time):
+    res = simulate(read_ssp(built[scenario]),
+                   SimulationSettings(stop_time=stop_time,
+                                      parameters=docking_current(current, scenario)))
     return res, docking_metrics(res)
 
 
-@pytest.fixture(scope="module")
-def docking_01(built):
-    return run_docking(built, 0.1)
+def phases_until_docked(res):
+    phase = res["controller.phase"].astype(int)
+    k = int(np.argmax(res["controller.docked"] > 0.5))
+    return [p for i, p in enumerate(phase[:k + 1]) if i == 0 or p != phase[i - 1]]
+
+
+# (scenario, current [m/s], stop time [s]) of each run the tests use
+RUNS = {"docking_01": ("docking", 0.1, 20.0), "docking_02": ("docking", 0.2, 20.0),
+        "homing_docking": ("homing-docking", 0.2, 90.0), "docking_retry": ("docking-retry", 0.2, 50.0)}
 
 
 @pytest.fixture(scope="module")
-def docking_02(built):
-    return run_docking(built, 0.2)
+def runs(built):
+    """name -> (results, metrics), each run once per module on first use."""
+    cache = {}
+
+    def get(name):
+        if name not in cache:
+            cache[name] = run(built, *RUNS[name])
+        return cache[name]
+    return get
 
 
 def test_wired_by_name_across_three_fmus(built):
-    system = read_ssp(built["docking"])
-    assert {c.name for c in system.components} == {"plant", "controller", "launcher"}
-    assert all(c.start_connector == c.end_connector for c in system.connections)
-    fed = {(c.end_element, c.end_connector) for c in system.connections}
-    assert ("plant", "current_y") in fed and ("controller", "launcher_Z") in fed
-    assert ("launcher", "X") in fed
+    for name in ("docking", "homing-docking", "docking-retry"):
+        system = read_ssp(built[name])
+        assert {c.name for c in system.components} == {"plant", "controller", "launcher"}
+        assert all(c.start_connector == c.end_connector for c in system.connections)
+        fed = {(c.end_element, c.end_connector) for c in system.connections}
+        assert ("plant", "current_y") in fed and ("controller", "launcher_Z") in fed
+        assert ("launcher", "X") in fed
 
 
 @pytest.mark.parametrize("case", ["docking_01", "docking_02"])
-def test_docks_within_5_cm_with_the_stages_in_order(case, request):
-    res, m = request.getfixturevalue(case)
+def test_docks_within_5_cm_with_the_stages_in_order(case, runs):
+    res, m = runs(case)
     assert m["docked"] and m["t_docked_s"] <= 60.0
-    assert m["lateral_offset_at_docking_m"] <= 0.05          # the paper's accuracy
-    phase = res["controller.phase"].astype(int)
-    k = int(np.argmax(res["controller.docked"] > 0.5))
-    seen = [p for i, p in enumerate(phase[:k + 1]) if i == 0 or p != phase[i - 1]]
-    assert seen == [2, 3, 4]                                   # stage 1, stage 2, docked
+    assert m["lateral_offset_at_docking_m"] <= NOSE_TOLERANCE
+    assert phases_until_docked(res) == [2, 3, 4]                # stage 1, stage 2, docked
 
 
-def test_launcher_heaves_and_drifts_in_the_run(docking_01):
-    res, _ = docking_01
+def test_launcher_heaves_and_drifts_in_the_run(runs):
+    res, _ = runs("docking_01")
     z = res["launcher.launcher_Z"]
     assert np.ptp(z) == pytest.approx(0.5, abs=0.01)
     np.testing.assert_allclose(np.diff(res["launcher.launcher_Y"]) / 0.1, 0.1, atol=1e-9)
     np.testing.assert_allclose(res["launcher.current_y"], -0.1)     # what the plant is fed
     np.testing.assert_allclose(res["launcher.current_z"], -0.1)
+
+
+def test_homing_from_over_100_m_facing_away_then_docking(runs):
+    res, m = runs("homing_docking")
+    start = np.array([res[f"plant.{c}"][0] for c in "XY"])
+    target = np.array([res[f"launcher.launcher_{c}"][0] for c in "XY"])
+    bearing = math.atan2(*(target - start)[::-1])
+    facing = abs(math.remainder(res["plant.psi"][0] - bearing, 2 * math.pi))
+    assert np.linalg.norm(target - start) >= 100.0 and facing > math.radians(90)
+    assert m["docked"] and m["lateral_offset_at_docking_m"] <= NOSE_TOLERANCE
+    assert phases_until_docked(res) == [1, 2, 3, 4]
+    assert m["go_arounds"] == 0
+    # the run-in hands stage 1 a vehicle on the axis: stage 1 flies its path to 5 cm
+    assert m["max_path_error_by_phase_m"]["stage1"] < 0.05
+
+
+def test_judgement_refuses_flies_a_go_around_and_then_docks(runs):
+    res, m = runs("docking_retry")
+    phases = phases_until_docked(res)
+    assert phases[:2] == [2, 5]                 # refused at once: no stage 2 into the cage
+    assert phases[-3:] == [2, 3, 4] and m["go_arounds"] == 1 and m["docking_attempts"] == 2
+    assert m["docked"] and m["lateral_offset_at_docking_m"] <= NOSE_TOLERANCE
+    # the go-around keeps off the surface and the vehicle within its pitch envelope
+    assert res["plant.Z"].min() > 3.0 and np.abs(res["plant.theta"]).max() < math.radians(30)
