@@ -57,7 +57,11 @@ def _cmd_run(args):
         for key, value in settings.parameters.items():   # so metrics see the overrides too
             cname, _, var = key.partition(".")
             system.component(cname).parameters[var] = value
-        res = simulate(system, settings)
+        if args.engine == "libcosim":
+            from .libcosim_runner import simulate_libcosim
+            res = simulate_libcosim(ssp, settings)
+        else:
+            res = simulate(system, settings)
     except CosimError as exc:
         print(f"error: {exc}\n(results up to the failure are in {settings.output})", file=sys.stderr)
         return 2
@@ -140,6 +144,8 @@ def main(argv=None):
     r.add_argument("--step", type=float, default=0.1, help="communication step [s] (default 0.1)")
     r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
     r.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi")
+    r.add_argument("--engine", choices=("fmpy", "libcosim"), default="fmpy",
+                   help="our fmpy master (default) or DNV's OSP libcosim, on the same SSP")
     r.add_argument("--current", type=float, default=None,
                    help="docking: current speed [m/s] toward -Y and -Z (launcher drifts against it)")
     r.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",

@@ -14,6 +14,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from .build import build_fmu, package_dir
+from .osp import write_osp_config
 from .ssp import Component, System, connect_by_name, write_ssp
 
 __all__ = ["FMUS", "SCENARIOS", "build_all", "fmu_connectors"]
@@ -256,7 +257,8 @@ def build_all(out_dir, fmus=None, scenarios=None):
     Returns
     -------
     dict
-        name -> path, for every FMU (``AuvPlant``) and SSP (``turning-circle``).
+        name -> path, for every FMU (``AuvPlant``) and SSP (``turning-circle``), and
+        ``docking-osp``, the docking system as an OSP configuration folder.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -268,6 +270,8 @@ def build_all(out_dir, fmus=None, scenarios=None):
         sc = SCENARIOS[name]
         system = sc.make_system(built)
         system.stop_time = sc.stop_time
-        built[name] = write_ssp(system, out_dir / f"{name}.ssp",
-                                {f"resources/{f}.fmu": built[f] for f in sc.fmus})
+        fmus_by_source = {f"resources/{f}.fmu": built[f] for f in sc.fmus}
+        built[name] = write_ssp(system, out_dir / f"{name}.ssp", fmus_by_source)
+        if name == "docking":            # the same system for OSP tools
+            built["docking-osp"] = write_osp_config(system, out_dir / "docking-osp", fmus_by_source)
     return built

@@ -196,16 +196,20 @@ def read_ssp(path):
     return system
 
 
-def _ssv_value(parent, value):
+def typed_value(value):
+    """(FMI type name, text) of a Python value; floats as repr, which round-trips exactly."""
     if isinstance(value, (bool, np.bool_)):
-        ET.SubElement(parent, "ssv:Boolean", value=str(bool(value)).lower())
-    elif isinstance(value, numbers.Integral):
-        ET.SubElement(parent, "ssv:Integer", value=str(int(value)))
-    elif isinstance(value, numbers.Real):
-        value = float(value)
-        ET.SubElement(parent, "ssv:Real", value=repr(value))
-    else:
-        ET.SubElement(parent, "ssv:String", value=str(value))
+        return "Boolean", str(bool(value)).lower()
+    if isinstance(value, numbers.Integral):
+        return "Integer", str(int(value))
+    if isinstance(value, numbers.Real):
+        return "Real", repr(float(value))
+    return "String", str(value)
+
+
+def _ssv_value(parent, value):
+    kind, text = typed_value(value)
+    ET.SubElement(parent, f"ssv:{kind}", value=text)
 
 
 def write_ssp(system, path, fmus):

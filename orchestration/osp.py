@@ -1,0 +1,77 @@
+# osp.py - OSP system structure (OspSystemStructure.xml) for the same systems as the SSPs
+"""Write a :class:`~auvdock.ssp.System` as an OSP configuration folder.
+
+``OspSystemStructure.xml`` (namespace MSMI/OSPSystemStructure 0.1) lists the
+simulators with their initial values, the variable connections, the base step
+and libcosim's ``fixedStep`` algorithm; the FMUs are copied beside it.  OSP
+tools (libcosim's ``from_osp_config_file``, cosim CLI, Kopl) read it.
+"""
+from pathlib import Path
+import shutil
+import xml.etree.ElementTree as ET
+
+from .ssp import typed_value
+
+__all__ = ["write_osp_config", "read_osp_simulators"]
+
+NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+
+
+def _typed(parent, value):
+    kind, text = typed_value(value)
+    ET.SubElement(parent, kind, value=text)
+
+
+def write_osp_config(system, out_dir, fmus, step_size=0.1):
+    """Write ``out_dir/OspSystemStructure.xml`` and copy the FMUs beside it.
+
+    Parameters
+    ----------
+    system : System
+    out_dir : path-like
+    fmus : dict
+        Component source (as in the system) -> FMU file.
+    step_size : float
+        Base step [s].
+
+    Returns
+    -------
+    Path
+        The configuration folder.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    root = ET.Element("OspSystemStructure", {"xmlns": NS, "version": "0.1"})
+    ET.SubElement(root, "StartTime").text = repr(float(system.start_time))
+    ET.SubElement(root, "BaseStepSize").text = repr(float(step_size))
+    ET.SubElement(root, "Algorithm").text = "fixedStep"
+    sims = ET.SubElement(root, "Simulators")
+    for comp in system.components:
+        name = Path(comp.source).name
+        sim = ET.SubElement(sims, "Simulator", name=comp.name, source=name,
+                            stepSize=repr(float(step_size)))
+        if comp.parameters:
+            init = ET.SubElement(sim, "InitialValues")
+            for var, value in comp.parameters.items():
+                _typed(ET.SubElement(init, "InitialValue", variable=var), value)
+        shutil.copyfile(fmus[comp.source], out_dir / name)
+    conns = ET.SubElement(root, "Connections")
+    for c in system.connections:
+        vc = ET.SubElement(conns, "VariableConnection")
+        ET.SubElement(vc, "Variable", simulator=c.start_element, name=c.start_connector)
+        ET.SubElement(vc, "Variable", simulator=c.end_element, name=c.end_connector)
+    ET.indent(root)
+    (out_dir / "OspSystemStructure.xml").write_text(
+        ET.tostring(root, encoding="unicode", xml_declaration=True))
+    return out_dir
+
+
+def read_osp_simulators(config_dir):
+    """(start time [s], [(simulator name, FMU path)] in file order) of an OSP configuration."""
+    config_dir = Path(config_dir)
+    root = ET.parse(config_dir / "OspSystemStructure.xml").getroot()
+    q = lambda tag: f"{{{NS}}}{tag}"  # noqa: E731
+    start = root.find(q("StartTime"))
+    sims = [(sim.get("name"), config_dir / sim.get("source"))
+            for sim in root.iter(q("Simulator"))]
+    return (float(start.text) if start is not None else 0.0), sims

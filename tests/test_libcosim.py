@@ -1,0 +1,48 @@
+"""The docking system in DNV's OSP libcosim (an engine we did not write) against our fmpy master.
+
+Both couple with the fixed-step Jacobi algorithm, so the trajectories must agree to rounding;
+the issue's bound is 1 mm in position over the whole run.
+"""
+import numpy as np
+import pytest
+
+from auvdock.libcosim_runner import simulate_libcosim
+from auvdock.master import SimulationSettings, simulate
+from auvdock.ssp import read_ssp
+
+POSITION_BOUND = 1e-3     # m
+
+
+def position_difference(a, b):
+    """Largest distance between the plant positions of two runs; b starts at t0 + h (libcosim)."""
+    assert len(a) == len(b) + 1
+    np.testing.assert_allclose(a.time[1:], b.time, rtol=0, atol=1e-9)
+    return float(np.sqrt(sum((a[f"plant.{c}"][1:] - b[f"plant.{c}"]) ** 2 for c in "XYZ")).max())
+
+
+@pytest.fixture(scope="module")
+def fmpy_run(built):
+    return simulate(read_ssp(built["docking"]), SimulationSettings())
+
+
+def test_same_ssp_same_trajectory_over_the_whole_run(built, fmpy_run, tmp_path):
+    res = simulate_libcosim(built["docking"], SimulationSettings(output=tmp_path / "lc.csv"))
+    assert res.time[-1] == pytest.approx(60.0)
+    assert position_difference(fmpy_run, res) <= POSITION_BOUND
+    # the discrete outputs agree exactly: the same phases and the same docking step
+    np.testing.assert_array_equal(fmpy_run["controller.phase"][1:], res["controller.phase"])
+    assert res["controller.docked"].max() == 1.0
+
+
+def test_osp_system_structure_runs_the_same_system(built, fmpy_run):
+    res = simulate_libcosim(built["docking-osp"], SimulationSettings(stop_time=20.0))
+    n = len(res) + 1
+    sub = type(fmpy_run)(fmpy_run.names, fmpy_run.data[:n])
+    assert position_difference(sub, res) <= POSITION_BOUND
+
+
+def test_overrides_reach_libcosim(built):
+    """--current 0.1 through libcosim's initial values: the launcher drifts at 0.1 m/s."""
+    res = simulate_libcosim(built["docking"], SimulationSettings(
+        stop_time=2.0, parameters={"launcher.drift_vy": 0.1}))
+    np.testing.assert_allclose(np.diff(res["launcher.launcher_Y"]) / 0.1, 0.1, atol=1e-9)
