@@ -265,7 +265,8 @@ def build_all(out_dir, fmus=None, scenarios=None):
     built = {}
     for name in fmus or FMUS:
         spec = FMUS[name]
-        built[name] = build_fmu(spec.script_path(), spec.bundles, out_dir)
+        built[name] = build_fmu(spec.script_path(), spec.bundles, out_dir,
+                                canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     for name in scenarios or SCENARIOS:
         sc = SCENARIOS[name]
         system = sc.make_system(built)

@@ -32,3 +32,49 @@ def plant_instance(built):
     inst.fmu.setupExperiment(startTime=0.0)
     yield inst
     inst.close()
+
+
+@pytest.fixture(scope="session")
+def controller_recording(built):
+    """A 10 s fmpy docking run at 0.2 m/s, as the controller saw it.
+
+    Returns (inputs, outputs, times): inputs[k] = {input: value} that the
+    controller was given at t_k (the feeding outputs at t_k, Jacobi);
+    outputs[k] = its outputs after the step from t_k.
+    """
+    from auvdock.master import SimulationSettings, simulate
+    from auvdock.ssp import read_ssp
+    system = read_ssp(built["docking"])
+    res = simulate(system, SimulationSettings(stop_time=10.0))
+    feeds = {c.end_connector: f"{c.start_element}.{c.start_connector}"
+             for c in system.connections if c.end_element == "controller"}
+    n = len(res) - 1
+    inputs = [{inp: float(res[src][k]) for inp, src in feeds.items()} for k in range(n)]
+    out_names = [name.split(".", 1)[1] for name in res.names if name.startswith("controller.")]
+    outputs = [{v: float(res[f"controller.{v}"][k + 1]) for v in out_names} for k in range(n)]
+    return inputs, outputs, list(res.time[:n])
+
+
+def stepped(inst, t0, h, inputs, names):
+    """Feed inputs[k] and step from t0 + k h, for every k; the outputs after each step."""
+    get = inst.getter(names)
+    out = []
+    for k, values in enumerate(inputs):
+        t = t0 + k * h
+        inst.set_values(values, t)
+        inst.call("fmi2DoStep", t, inst.fmu.doStep, currentCommunicationPoint=t,
+                  communicationStepSize=h)
+        out.append(get(t + h))
+    return out
+
+
+def started(fmu_path, name, parameters=None, t0=0.0):
+    """An FmuInstance instantiated, set up, given parameters and initialised at t0."""
+    inst = FmuInstance(name, fmu_path)
+    inst.instantiate(t0)
+    inst.fmu.setupExperiment(startTime=t0)
+    if parameters:
+        inst.set_values(parameters, t0)
+    inst.fmu.enterInitializationMode()
+    inst.fmu.exitInitializationMode()
+    return inst

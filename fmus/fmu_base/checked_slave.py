@@ -13,12 +13,17 @@ it can report is fmi2Discard from fmi2DoStep.  So this class
 * tracks the FMI 2.0 co-simulation state machine and answers a doStep in the
   wrong state, at the wrong communication point, with a step size <= 0 or past
   the stop time with fmi2Discard and a message;
-* writes units, min/max and the true ModelStructure into modelDescription.xml.
+* writes units, min/max and the true ModelStructure into modelDescription.xml;
+* saves and restores the whole instance state (fmi2Get/SetFMUstate and its
+  serialisation): every attribute of the instance but pythonfmu's plumbing,
+  pickled, so the integrator, actuators, guidance phase and planned path
+  come back exactly.
 
 Subclasses declare variables with :meth:`add_variable` and implement
 :meth:`initialize` (at exitInitializationMode) and :meth:`advance`.
 """
 import math
+import pickle
 from xml.etree.ElementTree import SubElement
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
@@ -44,6 +49,13 @@ INSTANTIATED = "instantiated"
 INITIALIZATION = "initializationMode"
 STEP_COMPLETE = "stepComplete"
 TERMINATED = "terminated"
+
+
+# pythonfmu's own attributes: the variable table holds the getter closures and
+# is rebuilt with the object; the rest is identity and logging
+_NOT_STATE = frozenset(("vars", "log_queue", "_meta", "instance_name", "resources", "visible",
+                        "guid", "author", "license", "version", "copyright", "modelName",
+                        "description", "default_experiment"))
 
 
 class StepRejected(Exception):
@@ -263,6 +275,27 @@ class CheckedSlave(Fmi2Slave):
         raise NotImplementedError
 
     # ------------------------------------------------------------------ modelDescription
+    # -- FMU state ---------------------------------------------------------------
+    def _get_fmu_state(self):
+        return pickle.dumps({k: v for k, v in self.__dict__.items() if k not in _NOT_STATE},
+                            protocol=pickle.HIGHEST_PROTOCOL)
+
+    def _set_fmu_state(self, state):
+        try:
+            restored = pickle.loads(bytes(state))
+        except Exception as exc:   # a foreign or corrupt byte string: refuse it, keep the state
+            self._reject(f"fmi2SetFMUstate: not a state of this FMU ({type(exc).__name__}: {exc})")
+            return
+        self.__dict__.update(restored)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state):
+        return state
+
+    @staticmethod
+    def _fmu_state_from_bytes(state):
+        return bytes(state)
+
     def to_xml(self, model_options=dict()):  # noqa: B006 - pythonfmu's signature
         root = super().to_xml(model_options)
         index = {v.name: i + 1 for i, v in enumerate(self.vars.values())}

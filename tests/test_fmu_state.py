@@ -1,0 +1,97 @@
+"""FMU state: save, step on, restore, repeat -> identical outputs; serialised too; reset; instances.
+
+The controller is driven with the inputs it was given in a docking run, so the saved state
+holds a planned stage-1 path and the guidance phase, and the replay crosses stage 2 and docking.
+"""
+import numpy as np
+import pytest
+
+from conftest import started, stepped
+
+H = 0.1
+
+
+def controller_params(built):
+    from auvdock.ssp import read_ssp
+    return read_ssp(built["docking"]).component("controller").parameters
+
+
+@pytest.fixture
+def controller(built):
+    inst = started(built["SmcController"], "controller", controller_params(built))
+    yield inst
+    inst.close()
+
+
+def test_controller_replays_the_recorded_run(controller, controller_recording):
+    """Sanity of the harness: stepping alone with the recorded inputs reproduces the run exactly."""
+    inputs, outputs, _ = controller_recording
+    names = list(outputs[0])
+    got = stepped(controller, 0.0, H, inputs, names)
+    np.testing.assert_array_equal(np.array(got), np.array([[o[n] for n in names] for o in outputs]))
+
+
+@pytest.mark.parametrize("serialized", [False, True])
+def test_restored_state_repeats_the_steps(controller, controller_recording, serialized):
+    inputs, outputs, _ = controller_recording
+    names = list(outputs[0])
+    k = 15                                    # 1.5 s: in stage 1, its path planned
+    stepped(controller, 0.0, H, inputs[:k], names)
+    state = controller.fmu.getFMUstate()
+    if serialized:
+        blob = controller.fmu.serializeFMUstate(state)
+        controller.fmu.freeFMUstate(state)
+        state = controller.fmu.deSerializeFMUstate(blob)
+    first = stepped(controller, k * H, H, inputs[k:], names)
+    controller.fmu.setFMUstate(state)
+    again = stepped(controller, k * H, H, inputs[k:], names)
+    controller.fmu.freeFMUstate(state)
+    np.testing.assert_array_equal(np.array(first), np.array(again))
+    phase = np.array(first)[:, names.index("phase")]
+    assert {2, 3, 4} <= set(phase.astype(int))   # the replay crossed stage 1, stage 2 and docking
+
+
+def test_reset_starts_over(controller, controller_recording, built):
+    inputs, outputs, _ = controller_recording
+    names = list(outputs[0])
+    first = stepped(controller, 0.0, H, inputs[:30], names)
+    controller.fmu.reset()
+    controller.fmu.setupExperiment(startTime=0.0)
+    controller.set_values(controller_params(built), 0.0)
+    controller.fmu.enterInitializationMode()
+    controller.fmu.exitInitializationMode()
+    again = stepped(controller, 0.0, H, inputs[:30], names)
+    np.testing.assert_array_equal(np.array(first), np.array(again))
+
+
+def test_two_plants_and_two_controllers_stay_independent(built, controller_recording):
+    inputs, outputs, _ = controller_recording
+    names = list(outputs[0])
+    plant_cmds = [{"n_cmd": 15.0, "delta_r_cmd": 0.1}, {"n_cmd": 18.0, "delta_r_cmd": -0.2}]
+    plant_params = {"u_0": 2.0, "Z_0": 10.0}
+    alone = []
+    for cmd in plant_cmds:
+        p = started(built["AuvPlant"], "plant", plant_params)
+        alone.append(stepped(p, 0.0, H, [cmd] * 20, ["X", "Y", "psi"]))
+        p.close()
+    ctrl_params = controller_params(built)
+    perturbed = [dict(v, Y=v["Y"] + 0.3) for v in inputs[:20]]    # the second sees another vehicle
+    c_alone = []
+    for seq in (inputs[:20], perturbed):
+        c = started(built["SmcController"], "c", ctrl_params)
+        c_alone.append(stepped(c, 0.0, H, seq, names))
+        c.close()
+    # now all four at once, interleaved step by step
+    plants = [started(built["AuvPlant"], f"plant{i}", plant_params) for i in range(2)]
+    ctrls = [started(built["SmcController"], f"c{i}", ctrl_params) for i in range(2)]
+    together = [[], [], [], []]
+    for k in range(20):
+        for i, p in enumerate(plants):
+            together[i] += stepped(p, k * H, H, [plant_cmds[i]], ["X", "Y", "psi"])
+        for i, (c, seq) in enumerate(zip(ctrls, (inputs, perturbed))):
+            together[2 + i] += stepped(c, k * H, H, [seq[k]], names)
+    for inst in plants + ctrls:
+        inst.close()
+    for got, ref in zip(together, alone + c_alone):
+        np.testing.assert_array_equal(np.array(got), np.array(ref))
+    assert not np.array_equal(np.array(alone[0]), np.array(alone[1]))
