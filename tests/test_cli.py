@@ -49,3 +49,16 @@ def test_paths_command_writes_figures_and_comparison(tmp_path):
     assert all(1.0 - 1e-6 <= r["ratio"] <= 1.10 and r["min_radius_m"] >= 6.0 * (1 - 1e-3) for r in rows)
     for png in ("homing_candidates.png", "failure_judgement.png"):
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
+
+
+@pytest.mark.parametrize("engine", ["fmpy", "libcosim"])
+def test_two_runs_write_bit_identical_csvs(built, tmp_path, engine):
+    """Determinism: the same scenario, run twice in two processes, gives the same bytes."""
+    csvs = []
+    for i in range(2):
+        out = tmp_path / f"run{i}"
+        proc = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(out),
+                       "--stop-time", "8", "--engine", engine)
+        assert proc.returncode == 0, proc.stderr
+        csvs.append((out / "docking.csv").read_bytes())
+    assert len(csvs[0]) > 10_000 and csvs[0] == csvs[1]
