@@ -3,6 +3,7 @@
 import argparse
 import json
 from pathlib import Path
+import shlex
 import sys
 
 __all__ = ["main"]
@@ -74,6 +75,18 @@ def _cmd_run(args):
     print(json.dumps(summary, indent=2))
     for f in [settings.output, out / "summary.json", *figures]:
         print(f"wrote {f}")
+    return 0
+
+
+def _cmd_host_env(args):
+    from .host_env import python_host_env
+    try:
+        env = python_host_env()
+    except RuntimeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    for key, value in env.items():
+        print(f"export {key}={shlex.quote(value)}")
     return 0
 
 
@@ -152,6 +165,9 @@ def main(argv=None):
                    default=[], help="override a parameter or input start value, e.g. "
                                     "plant.delta_r_cmd=0.5236 (SI units, rad)")
     r.set_defaults(fn=_cmd_run)
+    e = sub.add_parser("host-env", help="print the environment a non-Python FMI host needs "
+                                        "(LD_PRELOAD, PYTHONHOME, PYTHONPATH) as export lines")
+    e.set_defaults(fn=_cmd_host_env)
     a = sub.add_parser("analyse", help="python-control report on the SMC design (exit 1 if a check fails)")
     a.add_argument("--out", help="also write the report as JSON here")
     a.add_argument("--step", type=float, default=0.1, help="control step [s] (default 0.1)")
