@@ -224,8 +224,11 @@ class CheckedSlave(Fmi2Slave):
     def _set(self, cls, fname, vrs, values):
         for vr, value in zip(vrs, values):
             var = self.vars.get(vr)
-            if not isinstance(var, cls):
-                self._reject(f"{fname}: value reference {vr} is not a {cls.__name__} variable")
+            if var is None:
+                self._reject(f"{fname}: no variable has value reference {vr}")
+            elif not isinstance(var, cls):
+                self._reject(f"{fname}: {var.name} (value reference {vr}) is a "
+                             f"{type(var).__name__}, not a {cls.__name__}; rejected")
             elif var.setter is None:
                 self._reject(f"{fname}: {var.name} is an output and cannot be set")
             else:
@@ -243,8 +246,11 @@ class CheckedSlave(Fmi2Slave):
                     continue
                 except Exception as exc:  # noqa: BLE001
                     self._reject(f"{fname}: {var.name}: {exc}")
+            elif var is None:
+                self._reject(f"{fname}: no variable has value reference {vr}")
             else:
-                self._reject(f"{fname}: value reference {vr} is not a {cls.__name__} variable")
+                self._reject(f"{fname}: {var.name} (value reference {vr}) is a "
+                             f"{type(var).__name__}, not a {cls.__name__}")
             values.append(default)
         return values
 
