@@ -78,6 +78,17 @@ def _cmd_run(args):
     return 0
 
 
+def _cmd_crosscheck(args):
+    import tempfile
+    from .crosscheck import write_crosscheck
+    from .scenarios import FMUS, build_all
+    with tempfile.TemporaryDirectory(prefix="auvdock_xc_") as tmp:
+        fmus = build_all(tmp, fmus=list(FMUS), scenarios=[])
+        for name, folder in write_crosscheck(fmus, args.out).items():
+            print(f"wrote {folder}")
+    return 0
+
+
 def _cmd_host_env(args):
     from .host_env import python_host_env
     try:
@@ -165,6 +176,10 @@ def main(argv=None):
                    default=[], help="override a parameter or input start value, e.g. "
                                     "plant.delta_r_cmd=0.5236 (SI units, rad)")
     r.set_defaults(fn=_cmd_run)
+    x = sub.add_parser("crosscheck", help="write FMI cross-check artefacts (_in.csv, _ref.csv, "
+                                          "_ref.opt) for each FMU")
+    x.add_argument("--out", default="crosscheck", help="output folder (default: crosscheck)")
+    x.set_defaults(fn=_cmd_crosscheck)
     e = sub.add_parser("host-env", help="print the environment a non-Python FMI host needs "
                                         "(LD_PRELOAD, PYTHONHOME, PYTHONPATH) as export lines")
     e.set_defaults(fn=_cmd_host_env)
