@@ -153,8 +153,24 @@ def _cmd_validate(args):
     return min(problems, 1)
 
 
+def console():
+    """The ``auvdock`` console script and ``python -m auvdock``: :func:`main`, then a hard exit.
+
+    pythonfmu 0.7.0's binary has a destructor (``finalizePythonInterpreter``)
+    that reads memory its own C++ exit handler has already freed; valgrind
+    shows it, and depending on the heap layout the process aborts with
+    "corrupted double-linked list" after all work is done.  Every file is
+    closed by then, so the command line skips the exit handlers.
+    """
+    import os
+    rc = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(rc if isinstance(rc, int) else 1)
+
+
 def main(argv=None):
-    """Entry point of the ``auvdock`` console script."""
+    """Run the command line; returns the exit code."""
     from .scenarios import SCENARIOS
     ap = argparse.ArgumentParser(prog="auvdock", description=__doc__)
     sub = ap.add_subparsers(dest="command", required=True)

@@ -1,6 +1,5 @@
 # fmu_instance.py - one FMU2Slave instance, addressed by variable name
 """An FMI 2.0 co-simulation instance with name-based, batched get/set and its own log."""
-from ctypes import byref
 import shutil
 import tempfile
 
@@ -15,25 +14,6 @@ from .exceptions import CosimError, WiringError
 __all__ = ["FmuInstance", "FMICallException"]
 
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
-
-# fmpy's native logger proxy keeps one Python logger for the whole process (the
-# last one registered), so every instance shares this one and it routes each
-# message by the componentEnvironment its instance was created with.
-_BY_ENV = {}
-_next_env = [1]
-
-
-def _dispatch(env, instance, status, category, message):
-    inst = _BY_ENV.get(env)
-    if inst is None:                         # a proxy that drops env: route by instance name
-        name = instance.decode("utf-8", "replace") if instance else ""
-        inst = next((i for i in reversed(list(_BY_ENV.values())) if i.name == name), None)
-    if inst is not None:
-        inst.log.append((_STATUS[status] if 0 <= status < 6 else str(status),
-                         message.decode("utf-8", "replace")))
-
-
-_LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
 
 
 class FmuInstance:
@@ -61,24 +41,23 @@ class FmuInstance:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzip_dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=name)
-        self._env = _next_env[0]
-        _next_env[0] += 1
-        _BY_ENV[self._env] = self
         self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = _LOGGER
-        self._callbacks.componentEnvironment = self._env
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._logger)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:  # fmpy's proxy expands the printf-style varargs of the message
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(byref(self._callbacks))
-        except Exception:  # noqa: BLE001 - messages then arrive unformatted
-            pass
+        # No fmpy.logging.addLoggerProxy: it keeps one logger for the whole
+        # process (the last registered), so in a multi-FMU run every message
+        # went to the last instance.  Our FMUs pass finished messages, which
+        # need no printf expansion.
 
     def instantiate(self, t=0.0):
         """fmi2Instantiate with logging on, the FMU's messages going to :attr:`log`."""
         self.call("fmi2Instantiate", t, self.fmu.instantiate, loggingOn=True,
                   callbacks=self._callbacks)
+
+    def _logger(self, env, instance, status, category, message):
+        self.log.append((_STATUS[status] if 0 <= status < 6 else str(status),
+                         message.decode("utf-8", "replace")))
 
     def new_messages(self):
         """Messages logged since the last call of this method."""
@@ -152,6 +131,5 @@ class FmuInstance:
             self.fmu.freeInstance()
         except Exception:  # noqa: BLE001 - freeing a failed instance must not mask the error
             pass
-        _BY_ENV.pop(self._env, None)
         if self._own_dir:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)

@@ -78,3 +78,21 @@ def started(fmu_path, name, parameters=None, t0=0.0):
     inst.fmu.enterInitializationMode()
     inst.fmu.exitInitializationMode()
     return inst
+
+
+# pythonfmu 0.7.0's binary reads freed memory in its exit-time destructor
+# (finalizePythonInterpreter, see auvdock.cli.console); depending on the heap
+# layout a process that loaded our FMUs can abort after its work is done.
+# Once pytest has reported, leave without running the exit handlers.
+def pytest_sessionfinish(session, exitstatus):
+    session.config._auvdock_exitstatus = int(exitstatus)
+
+
+def pytest_unconfigure(config):
+    import os
+    import sys
+    status = getattr(config, "_auvdock_exitstatus", None)
+    if status is not None:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)

@@ -59,6 +59,6 @@ def test_two_runs_write_bit_identical_csvs(built, tmp_path, engine):
         out = tmp_path / f"run{i}"
         proc = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(out),
                        "--stop-time", "8", "--engine", engine)
-        assert proc.returncode == 0, proc.stderr
+        assert proc.returncode == 0, proc.stderr + proc.stdout[-300:]
         csvs.append((out / "docking.csv").read_bytes())
     assert len(csvs[0]) > 10_000 and csvs[0] == csvs[1]
