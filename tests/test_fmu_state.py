@@ -95,3 +95,19 @@ def test_two_plants_and_two_controllers_stay_independent(built, controller_recor
     for got, ref in zip(together, alone + c_alone):
         np.testing.assert_array_equal(np.array(got), np.array(ref))
     assert not np.array_equal(np.array(alone[0]), np.array(alone[1]))
+
+
+def test_plant_state_holds_the_integrator_and_the_actuators(built):
+    """The plant saved mid-manoeuvre (propeller and rudder still lagging their commands)."""
+    plant = started(built["AuvPlant"], "plant", {"u_0": 1.0, "Z_0": 10.0})
+    names = ["X", "Y", "Z", "psi", "n", "delta_r"]
+    stepped(plant, 0.0, H, [{"n_cmd": 18.0, "delta_r_cmd": 0.3}] * 5, names)
+    state = plant.fmu.getFMUstate()
+    blob = plant.fmu.serializeFMUstate(state)
+    cmds = [{"n_cmd": 18.0, "delta_r_cmd": -0.3}] * 30
+    first = np.array(stepped(plant, 5 * H, H, cmds, names))
+    plant.fmu.setFMUstate(plant.fmu.deSerializeFMUstate(blob))
+    again = np.array(stepped(plant, 5 * H, H, cmds, names))
+    plant.close()
+    np.testing.assert_array_equal(first, again)
+    assert 1.0 < first[0, 4] < 18.0               # the saved propeller was mid-lag
