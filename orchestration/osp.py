@@ -12,7 +12,7 @@ import xml.etree.ElementTree as ET
 
 from .ssp import typed_value
 
-__all__ = ["write_osp_config", "read_osp_simulators"]
+__all__ = ["write_osp_config", "read_osp_simulators", "write_osp_model_description"]
 
 NS = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 
@@ -75,3 +75,44 @@ def read_osp_simulators(config_dir):
     sims = [(sim.get("name"), config_dir / sim.get("source"))
             for sim in root.iter(q("Simulator"))]
     return (float(start.text) if start is not None else 0.0), sims
+
+
+MD_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.0"
+
+
+def write_osp_model_description(fmu_path, groups, out_path):
+    """Write an OspModelDescription (OSP-IS variable groups with units) for one FMU.
+
+    Parameters
+    ----------
+    fmu_path : path-like
+    groups : sequence of (group type, group name, variable names)
+        e.g. ``("LinearVelocity", "body_velocity", ("u", "v", "w"))``; the
+        variables must exist in the FMU.
+    out_path : path-like
+        ``<FMU name>_OspModelDescription.xml`` beside the FMU, where OSP tools look.
+    """
+    from fmpy import read_model_description
+    md = read_model_description(str(fmu_path))
+    var = {v.name: v for v in md.modelVariables}
+    units = {u.name: u for u in (md.unitDefinitions or [])}
+    root = ET.Element("OspModelDescription", {"xmlns": MD_NS, "version": "1.0"})
+    used = sorted({var[n].unit for _, _, names in groups for n in names if var[n].unit})
+    defs = ET.SubElement(root, "UnitDefinitions")
+    for name in used:
+        unit = ET.SubElement(defs, "Unit", name=name)
+        base = units[name].baseUnit if name in units else None
+        attrs = {k: str(getattr(base, k)) for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+                 if base is not None and getattr(base, k, 0)}
+        ET.SubElement(unit, "BaseUnit", attrs)
+    vg = ET.SubElement(root, "VariableGroups")
+    for kind, gname, names in groups:
+        g = ET.SubElement(vg, kind, name=gname)
+        for n in names:
+            attrs = {"ref": var[n].name}
+            if var[n].unit:
+                attrs["unit"] = var[n].unit
+            ET.SubElement(g, "Variable", attrs)
+    ET.indent(root)
+    Path(out_path).write_text(ET.tostring(root, encoding="unicode", xml_declaration=True))
+    return Path(out_path)

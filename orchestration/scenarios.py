@@ -14,7 +14,7 @@ import numpy as np
 from fmpy import read_model_description
 
 from .build import build_fmu, package_dir
-from .osp import write_osp_config
+from .osp import write_osp_config, write_osp_model_description
 from .ssp import Component, System, connect_by_name, write_ssp
 
 __all__ = ["FMUS", "SCENARIOS", "build_all", "fmu_connectors"]
@@ -40,6 +40,23 @@ FMUS = {
                              ("auvdock_smc", "auvdock_plant", "auvdock_fmu_base")),
     "Launcher": FmuSpec("Launcher", "auvdock_launcher", "auvdock_launcher_fmu.py",
                         ("auvdock_launcher", "auvdock_fmu_base")),
+}
+
+
+# OSP-IS variable groups of each FMU, for wiring in OSP tools (OspModelDescription)
+_STATE_GROUPS = (("LinearVelocity", "body_velocity", ("u", "v", "w")),
+                 ("AngularVelocity", "body_rates", ("p", "q", "r")),
+                 ("LinearDisplacement", "position_ned", ("X", "Y", "Z")),
+                 ("AngularDisplacement", "euler_angles", ("phi", "theta", "psi")))
+_COMMANDS = ("Generic", "actuator_commands", ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"))
+_CURRENT = ("LinearVelocity", "current_ned", ("current_x", "current_y", "current_z"))
+_LAUNCHER = (("LinearDisplacement", "docking_point", ("launcher_X", "launcher_Y", "launcher_Z")),
+             ("LinearVelocity", "docking_point_velocity", ("launcher_vx", "launcher_vy", "launcher_vz")),
+             ("Generic", "docking_axis", ("launcher_psi",)))
+OSP_GROUPS = {
+    "AuvPlant": _STATE_GROUPS + (_COMMANDS, _CURRENT),
+    "SmcController": _STATE_GROUPS + (_COMMANDS, _CURRENT) + _LAUNCHER,
+    "Launcher": _LAUNCHER + (_CURRENT, ("LinearDisplacement", "vehicle_position", ("X", "Y", "Z"))),
 }
 
 
@@ -274,5 +291,9 @@ def build_all(out_dir, fmus=None, scenarios=None):
         fmus_by_source = {f"resources/{f}.fmu": built[f] for f in sc.fmus}
         built[name] = write_ssp(system, out_dir / f"{name}.ssp", fmus_by_source)
         if name == "docking":            # the same system for OSP tools
-            built["docking-osp"] = write_osp_config(system, out_dir / "docking-osp", fmus_by_source)
+            osp = write_osp_config(system, out_dir / "docking-osp", fmus_by_source)
+            for fmu, groups in OSP_GROUPS.items():
+                write_osp_model_description(osp / f"{fmu}.fmu", groups,
+                                            osp / f"{fmu}_OspModelDescription.xml")
+            built["docking-osp"] = osp
     return built

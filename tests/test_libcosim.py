@@ -46,3 +46,21 @@ def test_overrides_reach_libcosim(built):
     res = simulate_libcosim(built["docking"], SimulationSettings(
         stop_time=2.0, parameters={"launcher.drift_vy": 0.1}))
     np.testing.assert_allclose(np.diff(res["launcher.launcher_Y"]) / 0.1, 0.1, atol=1e-9)
+
+
+def test_osp_model_descriptions_name_real_variables_with_their_units(built):
+    """Each <FMU>_OspModelDescription.xml beside the FMUs: every group variable exists, with the
+    FMU's own unit, and every unit it uses is defined (libcosim loads the folder with them)."""
+    import xml.etree.ElementTree as ET
+    from fmpy import read_model_description
+    ns = {"o": "https://open-simulation-platform.com/OspModelDescription/1.0.0"}
+    folder = built["docking-osp"]
+    for name in ("AuvPlant", "SmcController", "Launcher"):
+        md = {v.name: v for v in read_model_description(str(folder / f"{name}.fmu")).modelVariables}
+        root = ET.parse(folder / f"{name}_OspModelDescription.xml").getroot()
+        defined = {u.get("name") for u in root.iterfind("o:UnitDefinitions/o:Unit", ns)}
+        refs = list(root.iterfind("o:VariableGroups/*/o:Variable", ns))
+        assert len(refs) >= 12
+        for v in refs:
+            assert v.get("ref") in md
+            assert v.get("unit") == md[v.get("ref")].unit and v.get("unit") in defined
