@@ -25,7 +25,6 @@ _MODES = {0: "setpoint tracking (lane change): line along +X at Y_ref, Z_ref, sp
 _LAUNCHER = (("launcher_X", "m"), ("launcher_Y", "m"), ("launcher_Z", "m"), ("launcher_vx", "m/s"),
              ("launcher_vy", "m/s"), ("launcher_vz", "m/s"), ("launcher_psi", "rad"))
 _GUIDANCE = (("u_home", "m/s", 0.8, 2.6, "homing speed"), ("u_dock", "m/s", 0.8, 2.6, "docking speed"),
-             ("heave_amplitude", "m", 0.0, 5.0, "known launcher heave amplitude"),
              ("heave_period", "s", 0.5, 60.0, "known launcher heave period"),
              ("capture_radius", "m", 0.01, 2.0, "docked: nose within this of the docking axis"),
              ("align_tol", "rad", 0.01, 1.0, "docked: approach direction within this of the axis"),

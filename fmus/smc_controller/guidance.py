@@ -73,8 +73,9 @@ class GuidanceParams:
     run_in_offset: float = 30.0    # homing ends here on the axis; a straight run-in follows to homing_offset
     replan_tol: float = 0.01       # stage-1 prediction converged [m]
     max_replans: int = 20
-    heave_amplitude: float = 0.25  # known heave [m] (paper 5.2)
-    heave_period: float = 7.0      # [s]
+    # known heave period [s] (paper 5.2); the amplitude is not needed: the
+    # heave's mean and phase come from the launcher's vz (see _observe)
+    heave_period: float = 7.0
     nose_offset: float = 0.665     # nose ahead of the CB [m] (REMUS length / 2)
     capture_radius: float = 0.10   # docked: nose within this of the axis [m]
     align_tol: float = math.radians(10.0)   # docked: approach direction off the axis [rad]
