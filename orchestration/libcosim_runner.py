@@ -14,6 +14,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .exceptions import CosimError, WiringError
+from .master import step_count
 from .osp import read_osp_simulators
 from .results import CsvRecorder
 from .ssp import read_ssp
@@ -41,12 +42,14 @@ def _set_initial(execution, index, var, value):
 
 
 def _system(path, settings):
-    """(start, stop, [(name, FMU path)]) from an OSP folder or an SSP."""
+    """(start, stop, [(name, FMU path)], is an OSP folder) from an OSP folder or an SSP."""
     path = Path(path)
     if path.is_dir() and (path / "OspSystemStructure.xml").exists():
-        start, sims = read_osp_simulators(path)
+        start, step, sims = read_osp_simulators(path)
         if settings.stop_time is None:
             raise ValueError("an OSP configuration has no stop time: give settings.stop_time")
+        if not math.isclose(step, settings.step_size, rel_tol=1e-12):
+            raise ValueError(f"the OSP configuration steps at {step} s, not {settings.step_size} s")
         return start, settings.stop_time, sims, True
     system = read_ssp(path)
     sims = [(c.name, system.fmu_path(c)) for c in system.components]
@@ -78,9 +81,7 @@ def simulate_libcosim(path, settings):
     start, t_stop, sims, is_osp = _system(path, settings)
     h = float(settings.step_size)
     t0 = start if settings.start_time is None else settings.start_time
-    n_steps = round((t_stop - t0) / h)
-    if n_steps < 1 or not math.isclose(t0 + n_steps * h, t_stop, abs_tol=1e-9 * max(1.0, abs(t_stop))):
-        raise ValueError(f"the run {t0}..{t_stop} s is not a whole number of {h} s steps")
+    n_steps = step_count(t0, t_stop, h)
     if is_osp:
         execution = CosimExecution.from_osp_config_file(osp_path=str(path))
     else:

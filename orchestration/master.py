@@ -27,7 +27,16 @@ from .exceptions import CosimError, WiringError
 from .fmu_instance import FmuInstance
 from .results import CsvRecorder
 
-__all__ = ["SimulationSettings", "simulate"]
+__all__ = ["SimulationSettings", "simulate", "step_count"]
+
+
+def step_count(t0, t_stop, h):
+    """Number of fixed steps h from t0 to t_stop; ValueError unless it is a whole number >= 1."""
+    n_steps = round((t_stop - t0) / h) if h > 0 else 0
+    if n_steps < 1 or not math.isclose(t0 + n_steps * h, t_stop, rel_tol=0,
+                                       abs_tol=1e-9 * max(1.0, abs(t_stop))):
+        raise ValueError(f"the run {t0}..{t_stop} s is not a whole number of {h} s steps")
+    return n_steps
 
 
 @dataclass
@@ -124,9 +133,7 @@ def simulate(system, settings=None):
     t0 = system.start_time if settings.start_time is None else settings.start_time
     t_stop = system.stop_time if settings.stop_time is None else settings.stop_time
     h = float(settings.step_size)
-    n_steps = round((t_stop - t0) / h)
-    if h <= 0 or n_steps < 1 or not math.isclose(t0 + n_steps * h, t_stop, rel_tol=0, abs_tol=1e-9 * max(1.0, abs(t_stop))):
-        raise ValueError(f"the run {t0}..{t_stop} s is not a whole number of {h} s steps")
+    n_steps = step_count(t0, t_stop, h)
     if settings.coupling not in ("jacobi", "gauss-seidel"):
         raise ValueError(f"coupling must be 'jacobi' or 'gauss-seidel', not {settings.coupling!r}")
 

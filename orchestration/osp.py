@@ -6,6 +6,7 @@ simulators with their initial values, the variable connections, the base step
 and libcosim's ``fixedStep`` algorithm; the FMUs are copied beside it.  OSP
 tools (libcosim's ``from_osp_config_file``, cosim CLI, Kopl) read it.
 """
+import math
 from pathlib import Path
 import shutil
 import xml.etree.ElementTree as ET
@@ -67,14 +68,15 @@ def write_osp_config(system, out_dir, fmus, step_size=0.1):
 
 
 def read_osp_simulators(config_dir):
-    """(start time [s], [(simulator name, FMU path)] in file order) of an OSP configuration."""
+    """(start time [s], base step [s], [(simulator name, FMU path)] in file order) of an OSP configuration."""
     config_dir = Path(config_dir)
     root = ET.parse(config_dir / "OspSystemStructure.xml").getroot()
     q = lambda tag: f"{{{NS}}}{tag}"  # noqa: E731
-    start = root.find(q("StartTime"))
+    start, step = root.find(q("StartTime")), root.find(q("BaseStepSize"))
     sims = [(sim.get("name"), config_dir / sim.get("source"))
             for sim in root.iter(q("Simulator"))]
-    return (float(start.text) if start is not None else 0.0), sims
+    return (float(start.text) if start is not None else 0.0,
+            float(step.text) if step is not None else math.nan, sims)
 
 
 MD_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.0"

@@ -153,15 +153,16 @@ def _steady_flight_attitude(u, ground_velocity, current):
     return math.atan2(d[1], d[0]), -math.asin(d[2] / np.linalg.norm(d))
 
 
-def _docking_start(current, u0=2.0, heave_amplitude=0.25, heave_period=7.0):
+def _docking_start(current, u0=2.0):
     """Plant start overrides for the docking run: on the axis, in steady flight.
 
     The vehicle arrives as homing leaves it: holding the drifting, heaving
     docking axis (ground velocity along the axis plus the cage's drift and
     heave rate at t0), in trim through the water.
     """
+    from auvdock_launcher.motion import LauncherMotion, docking_velocity
     from auvdock_plant.trim import trim_at_speed
-    vz0 = heave_amplitude * 2 * math.pi / heave_period       # heave phase 0: at the mean, sinking
+    vz0 = docking_velocity(LauncherMotion(), 0.0)[2]     # the launcher FMU's default heave
     psi, dtheta = _steady_flight_attitude(u0, (u0, current, vz0), (0.0, -current, -current))
     return {"plant.psi_0": psi, "plant.theta_0": float(trim_at_speed(u0).theta) + dtheta}
 

@@ -39,6 +39,8 @@ def test_osp_system_structure_runs_the_same_system(built, fmpy_run):
     n = len(res) + 1
     sub = type(fmpy_run)(fmpy_run.names, fmpy_run.data[:n])
     assert position_difference(sub, res) <= POSITION_BOUND
+    with pytest.raises(ValueError, match="steps at 0.1"):     # its BaseStepSize is the step
+        simulate_libcosim(built["docking-osp"], SimulationSettings(stop_time=1.0, step_size=0.05))
 
 
 def test_overrides_reach_libcosim(built):

@@ -38,15 +38,15 @@ import numpy as np
 
 from .docking_judgement import docking_possible
 from .homing_path import plan_homing_path, unit_vector
+from .sliding_mode import TrackReference
+
+__all__ = ["Phase", "GuidanceParams", "LauncherState", "PathFollower", "DockingGuidance"]
 
 
 def unit(v):
     """v / |v|."""
     v = np.asarray(v, float)
     return v / np.linalg.norm(v)
-from .sliding_mode import TrackReference
-
-__all__ = ["Phase", "GuidanceParams", "LauncherState", "PathFollower", "DockingGuidance"]
 
 
 class Phase(IntEnum):
@@ -186,7 +186,7 @@ class DockingGuidance:
     def _heave(self, launcher, T):
         """Heave excursion about the mean and its rate, T seconds ahead."""
         w = 2 * math.pi / self.p.heave_period
-        zc = launcher.position[2] - (self._z_mean if self._z_mean is not None else launcher.position[2])
+        zc = launcher.position[2] - self._mean_depth(launcher)
         vz = launcher.velocity[2]
         c, s = math.cos(w * T), math.sin(w * T)
         return zc * c + vz / w * s, vz * c - zc * w * s
@@ -196,8 +196,12 @@ class DockingGuidance:
         propagated (or, with ``heave=False``, the mean depth)."""
         p = launcher.position + T * np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
         zc = self._heave(launcher, T)[0] if heave else 0.0
-        p[2] = (self._z_mean if self._z_mean is not None else launcher.position[2]) + zc
+        p[2] = self._mean_depth(launcher) + zc
         return p
+
+    def _mean_depth(self, launcher):
+        # before the first observation the docking point's depth is the best guess
+        return launcher.position[2] if self._z_mean is None else self._z_mean
 
     # -- planning ---------------------------------------------------------------
     def _plan(self, position, direction, target, heading_vec, segments=(1, 2)):
