@@ -32,8 +32,12 @@ def _controller_inputs(t):
 
 
 def _launcher_inputs(t):
-    # a vehicle passing under the launcher, climbing from 20 m to 5 m
-    return {"X": -30.0 + 2.0 * t, "Y": np.zeros_like(t), "Z": 20.0 - 0.5 * t}
+    # a vehicle running level at 2 m/s north through the docking point, 5 cm to starboard:
+    # the station judges its entry into the heaving cage (captured near t = 14.7 s)
+    zero = np.zeros_like(t)
+    return {"X": -30.0 + 2.0 * t, "Y": np.full_like(t, 0.05), "Z": np.full_like(t, 10.0),
+            "phi": zero, "theta": zero, "psi": zero, "u": np.full_like(t, 2.0), "v": zero,
+            "w": zero, "p": zero, "q": zero, "r": zero}
 
 
 CROSSCHECK_INPUTS = {"AuvPlant": _plant_inputs, "SmcController": _controller_inputs,

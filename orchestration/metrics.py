@@ -80,17 +80,32 @@ def lane_change_metrics(res, refs, plant="plant", ctrl="controller", settle=40.0
     return out
 
 
-def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", nose=0.665,
-                    after=10.0):
-    """Docking figures: time docked, nose offset from the axis then, path errors, phases seen."""
+def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", after=10.0):
+    """Docking figures: the station's judgement, the controller's belief beside it, path errors.
+
+    Success is the launcher's ``captured`` (ground truth from the plant's
+    pose); ``controller_docked`` is what the vehicle believes, and
+    ``judge_disagrees`` says whether the two differ.
+    """
     t = res.time
-    docked = res[f"{ctrl}.docked"] > 0.5
-    out = {"docked": bool(docked.any()),
-           "phases_seen": sorted({int(v) for v in res[f"{ctrl}.phase"]}),
-           "max_path_error_m": float(res[f"{ctrl}.path_error"].max())}
-    k_end = int(np.argmax(docked)) if docked.any() else len(t) - 1
+    L = lambda v: res[f"{launcher}.{v}"]  # noqa: E731
+    captured = L("captured") > 0.5
+    out = {"captured": bool(captured.any()),
+           "capture_status": int(L("capture_status")[-1]),
+           "capture_attempts": int(L("capture_attempts")[-1]),
+           "controller_docked": bool((res[f"{ctrl}.docked"] > 0.5).any()),
+           "phases_seen": sorted({int(v) for v in res[f"{ctrl}.phase"]})}
+    out["judge_disagrees"] = out["captured"] != out["controller_docked"]
+    if out["capture_attempts"]:       # the latest attempt's figures at the docking plane
+        out["nose_miss_m"] = float(L("nose_miss")[-1])
+        out["hull_angle_deg"] = math.degrees(float(L("hull_angle")[-1]))
+        out["closing_speed_mps"] = float(L("closing_speed")[-1])
+    k_end = int(np.argmax(captured)) if captured.any() else len(t) - 1
+    if captured.any():
+        out["t_captured_s"] = float(L("capture_time")[-1])
+        out["first_attempt_captured"] = out["capture_attempts"] == 1
+    # up to the capture (or the end): after it the vehicle is in the cage
     sel = (t >= t[0] + after) & (t <= t[k_end])
-    # up to docking (or the end): after it the vehicle is in the cage
     out[f"max_path_error_after_{after:.0f}s_m"] = (float(res[f"{ctrl}.path_error"][sel].max())
                                                    if sel.any() else None)
     out["max_path_error_m"] = float(res[f"{ctrl}.path_error"][:k_end + 1].max())
@@ -105,15 +120,4 @@ def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", 
     if f"{ctrl}.plans" in res:
         out["plans"] = int(res[f"{ctrl}.plans"][-1])
         out["plan_fallbacks"] = int(res[f"{ctrl}.plan_fallbacks"][-1])
-    if docked.any():
-        k = k_end
-        out["t_docked_s"] = float(t[k])
-        psi, th = res[f"{plant}.psi"][k], res[f"{plant}.theta"][k]
-        body_x = np.array([math.cos(psi) * math.cos(th), math.sin(psi) * math.cos(th), -math.sin(th)])
-        p = np.array([res[f"{plant}.{c}"][k] for c in "XYZ"]) + nose * body_x
-        L = np.array([res[f"{launcher}.launcher_{c}"][k] for c in "XYZ"])
-        ax = np.array([math.cos(res[f"{launcher}.launcher_psi"][k]),
-                       math.sin(res[f"{launcher}.launcher_psi"][k]), 0.0])
-        rel = p - L
-        out["lateral_offset_at_docking_m"] = float(np.linalg.norm(rel - (rel @ ax) * ax))
     return out

@@ -208,9 +208,9 @@ def plot_judgement(cases, rho, out_dir):
 def plot_docking(res, out_dir, plant="plant", ctrl="controller", launcher="launcher"):
     """Paper Figs. 11-12: 3-D motion, and tracking/launcher errors in the horizontal and vertical planes."""
     out_dir = Path(out_dir)
-    docked = res[f"{ctrl}.docked"] > 0.5
-    # the plant has no cage contact model: show the run up to 2 s after docking
-    end = min(len(res), int(np.argmax(docked)) + 21) if docked.any() else len(res)
+    captured = res[f"{launcher}.captured"] > 0.5
+    # the plant has no cage contact model: show the run up to 2 s after the capture
+    end = min(len(res), int(np.argmax(captured)) + 21) if captured.any() else len(res)
     t = res.time[:end]
     P = lambda v: res[f"{plant}.{v}"][:end]  # noqa: E731
     L = lambda v: res[f"{launcher}.launcher_{v}"][:end]  # noqa: E731

@@ -56,7 +56,7 @@ _LAUNCHER = (("LinearDisplacement", "docking_point", ("launcher_X", "launcher_Y"
 OSP_GROUPS = {
     "AuvPlant": _STATE_GROUPS + (_COMMANDS, _CURRENT),
     "SmcController": _STATE_GROUPS + (_COMMANDS, _CURRENT) + _LAUNCHER,
-    "Launcher": _LAUNCHER + (_CURRENT, ("LinearDisplacement", "vehicle_position", ("X", "Y", "Z"))),
+    "Launcher": _LAUNCHER + (_CURRENT,) + _STATE_GROUPS,
 }
 
 

@@ -1,6 +1,8 @@
 """The docking scenarios through the plant, controller and launcher FMUs (paper 5.2 and sec. 6).
 
-Targets: docked at the first pass (within 40 % of the 4.2 s the approach takes), with the nose within
+Success is the launcher's judgement (``captured``, from the plant's pose), never the
+controller's own ``docked``; the two must agree in these runs.
+Targets: captured at the first pass (within 40 % of the 4.2 s the approach takes), with the nose within
 5 cm of the launcher's axis (the paper's accuracy), at 0.1 and 0.2 m/s of current; the phases in their order.  The
 paper's "path error < 5 cm after the first 10 s" cannot apply to ``docking``: the approach from
 10 m in front ends in under 5 s; the README reports its path error.
@@ -27,7 +29,7 @@ def run(built, scenario, current, stop_time):
 
 def phases_until_docked(res):
     phase = res["controller.phase"].astype(int)
-    k = int(np.argmax(res["controller.docked"] > 0.5))
+    k = int(np.argmax(res["launcher.captured"] > 0.5))
     return [p for i, p in enumerate(phase[:k + 1]) if i == 0 or p != phase[i - 1]]
 
 
@@ -63,9 +65,12 @@ def test_docks_within_5_cm_with_the_stages_in_order(case, runs):
     res, m = runs(case)
     # 10 m to the cage less the nose's 0.665 m at u_dock = 2.2 m/s is 4.2 s: docked at the
     # first pass, within a 40 % margin (the runs stop at 20 s, so this bound can fail)
-    assert m["docked"] and m["t_docked_s"] <= 1.4 * (10.0 - 0.665) / 2.2
-    assert m["lateral_offset_at_docking_m"] <= NOSE_TOLERANCE
-    assert phases_until_docked(res) == [2, 3, 4]                # stage 1, stage 2, docked
+    assert m["captured"] and m["t_captured_s"] <= 1.4 * (10.0 - 0.665) / 2.2
+    assert m["capture_attempts"] == 1 and m["nose_miss_m"] <= NOSE_TOLERANCE
+    assert not m["judge_disagrees"]
+    # the controller believes it docked on the same step the station captured it
+    # stage 1, stage 2, then captured (the controller's DOCKED may fall on that step or the next)
+    assert phases_until_docked(res) in ([2, 3], [2, 3, 4])
 
 
 def test_launcher_heaves_and_drifts_in_the_run(runs):
@@ -84,8 +89,8 @@ def test_homing_from_over_100_m_facing_away_then_docking(runs):
     bearing = math.atan2(*(target - start)[::-1])
     facing = abs(math.remainder(res["plant.psi"][0] - bearing, 2 * math.pi))
     assert np.linalg.norm(target - start) >= 100.0 and facing > math.radians(90)
-    assert m["docked"] and m["lateral_offset_at_docking_m"] <= NOSE_TOLERANCE
-    assert phases_until_docked(res) == [1, 2, 3, 4]
+    assert m["captured"] and m["nose_miss_m"] <= NOSE_TOLERANCE and not m["judge_disagrees"]
+    assert phases_until_docked(res) in ([1, 2, 3], [1, 2, 3, 4])
     assert m["go_arounds"] == 0
     # the run-in hands stage 1 a vehicle on the axis: stage 1 flies its path to 5 cm
     assert m["max_path_error_by_phase_m"]["stage1"] < 0.05
@@ -95,8 +100,10 @@ def test_judgement_refuses_flies_a_go_around_and_then_docks(runs):
     res, m = runs("docking_retry")
     phases = phases_until_docked(res)
     assert phases[:2] == [2, 5]                 # refused at once: no stage 2 into the cage
-    assert phases[-3:] == [2, 3, 4] and m["go_arounds"] == 1 and m["docking_attempts"] == 2
-    assert m["docked"] and m["lateral_offset_at_docking_m"] <= NOSE_TOLERANCE
+    assert phases[-3:] in ([5, 2, 3], [2, 3, 4]) and m["go_arounds"] == 1 and m["docking_attempts"] == 2
+    # the refused first approach never reached the funnel: one attempt at the station
+    assert m["captured"] and m["capture_attempts"] == 1 and not m["judge_disagrees"]
+    assert m["nose_miss_m"] <= NOSE_TOLERANCE
     # the go-around keeps off the surface and the vehicle within its pitch envelope
     assert res["plant.Z"].min() > 3.0 and np.abs(res["plant.theta"]).max() < math.radians(30)
 

@@ -31,7 +31,9 @@ def test_same_ssp_same_trajectory_over_the_whole_run(built, fmpy_run, tmp_path):
     assert position_difference(fmpy_run, res) <= POSITION_BOUND
     # the discrete outputs agree exactly: the same phases and the same docking step
     np.testing.assert_array_equal(fmpy_run["controller.phase"][1:], res["controller.phase"])
-    assert res["controller.docked"].max() == 1.0
+    np.testing.assert_array_equal(fmpy_run["launcher.capture_status"][1:], res["launcher.capture_status"])
+    assert res["launcher.captured"].max() == 1.0
+    assert res["launcher.capture_time"][-1] == pytest.approx(fmpy_run["launcher.capture_time"][-1], abs=1e-6)
 
 
 def test_osp_system_structure_runs_the_same_system(built, fmpy_run):

@@ -5,6 +5,7 @@ import math
 from pythonfmu import DefaultExperiment, Fmi2Causality
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
+from auvdock_launcher.capture import CaptureJudge, StationGeometry
 from auvdock_launcher.current import CurrentField, water_velocity
 from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 
@@ -34,6 +35,43 @@ _CURRENT = {
     "wave_direction": ("wave_direction", "rad", (-2 * math.pi, 2 * math.pi),
                        "direction the wave travels toward, NED"),
 }
+# parameter name -> (field of StationGeometry, unit, range, description); sources in capture.py
+_STATION = {
+    "mouth_radius": ("mouth_radius", "m", (0.01, 10.0), "funnel mouth radius (design value, capture.py)"),
+    "funnel_length": ("funnel_length", "m", (0.0, 20.0),
+                      "funnel length, mouth plane to the docking plane along the axis"),
+    "throat_radius": ("throat_radius", "m", (0.01, 5.0), "cage (tube) inner radius at the docking point"),
+    "max_hull_angle": ("max_hull_angle", "rad", (0.0, math.pi / 2),
+                       "largest angle between hull x axis and docking axis taken at entry "
+                       "(default: the cone's half-angle)"),
+    "max_closing_speed": ("max_closing_speed", "m/s", (0.0, 10.0),
+                          "largest nose speed along the axis relative to the cage taken at entry"),
+    "nose_offset": ("nose_offset", "m", (0.0, 10.0), "vehicle nose ahead of its body origin, body x"),
+    "pass_radius": ("pass_radius", "m", (0.01, 100.0),
+                    "a mouth-plane crossing farther than this off the axis is a pass, not an attempt"),
+}
+# vehicle state inputs, from the plant outputs of the same names
+_VEHICLE = (("phi", "rad", "vehicle roll angle, zyx Euler"), ("theta", "rad", "vehicle pitch angle"),
+            ("psi", "rad", "vehicle heading, NED"), ("u", "m/s", "vehicle surge velocity, body frame"),
+            ("v", "m/s", "vehicle sway velocity, body frame"), ("w", "m/s", "vehicle heave velocity, body frame"),
+            ("p", "rad/s", "vehicle roll rate, body frame"), ("q", "rad/s", "vehicle pitch rate, body frame"),
+            ("r", "rad/s", "vehicle yaw rate, body frame"))
+# judgement outputs: name -> (kind, unit, description, attribute of CaptureJudge)
+_JUDGEMENT = {
+    "captured": ("Boolean", None, "the vehicle is captured by the station (latched; ground truth)",
+                 "captured"),
+    "capture_time": ("Real", "s", "time of the capture (-1 until captured)", "capture_time"),
+    "nose_miss": ("Real", "m", "nose off the docking axis at the docking plane, latest attempt "
+                  "(-1 before any); paper-grade: <= 0.05", "nose_miss"),
+    "hull_angle": ("Real", "rad", "hull x axis to docking axis at the docking plane, latest attempt "
+                   "(-1 before any)", "hull_angle"),
+    "closing_speed": ("Real", "m/s", "nose speed along the axis relative to the cage at the docking "
+                      "plane, latest attempt (-1 before any)", "closing_speed"),
+    "capture_status": ("Integer", None, "0 approaching, 1 captured, 2 outside the mouth, "
+                       "3 hull angle too large, 4 too fast (latest attempt)", "status"),
+    "capture_attempts": ("Integer", None, "nose crossings of the mouth plane within pass_radius",
+                         "attempts"),
+}
 _OUTPUTS = (("launcher_X", "m", "docking point, north, NED"),
             ("launcher_Y", "m", "docking point, east, NED"),
             ("launcher_Z", "m", "docking point, depth, NED"),
@@ -50,8 +88,9 @@ class Launcher(CheckedSlave):
     """Mother-ship launcher: drifting, heaving docking point, and the current at the AUV."""
 
     author = "auvdock"
-    description = ("Launcher docking point (constant drift + sinusoidal heave) and ocean current "
-                   "(uniform + optional wave orbital velocity); NED earth frame, SI units, rad")
+    description = ("Launcher docking point (constant drift + sinusoidal heave), ocean current "
+                   "(uniform + optional wave orbital velocity), and the station's capture judgement "
+                   "from the vehicle's true state; NED earth frame, SI units, rad")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=60.0, step_size=0.1)
 
     def __init__(self, **kwargs):
@@ -67,11 +106,22 @@ class Launcher(CheckedSlave):
             self.add_variable(name, causality=OUT, unit=unit, description=text, depends_on=deps,
                               getter=lambda n=name: self._out[n])
         defaults = {**{k: getattr(LauncherMotion(), f) for k, (f, *_) in _MOTION.items()},
-                    **{k: getattr(CurrentField(), f) for k, (f, *_) in _CURRENT.items()}}
-        for table in (_MOTION, _CURRENT):
+                    **{k: getattr(CurrentField(), f) for k, (f, *_) in _CURRENT.items()},
+                    **{k: getattr(StationGeometry(), f) for k, (f, *_) in _STATION.items()}}
+        for table in (_MOTION, _CURRENT, _STATION):
             for name, (_, unit, (lo, hi), text) in table.items():
                 setattr(self, name, float(defaults[name]))
                 self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
+        # appended after the first variables, so their value references stay as they were
+        self._judge = CaptureJudge()
+        for name, unit, text in _VEHICLE:
+            setattr(self, name, 0.0)
+            self.add_variable(name, causality=IN, unit=unit,
+                              description=f"{text} (from the plant output {name})")
+        for name, (kind, unit, text, attr) in _JUDGEMENT.items():
+            self.add_variable(name, kind, causality=OUT, unit=unit, description=text,
+                              depends_on=list(_STATION),
+                              getter=lambda a=attr: getattr(self._judge, a))
 
     def _evaluate(self, t):
         p, v = docking_point(self._motion, t), docking_velocity(self._motion, t)
@@ -84,7 +134,18 @@ class Launcher(CheckedSlave):
         self._motion = LauncherMotion(**{f: getattr(self, k) for k, (f, *_) in _MOTION.items()},
                                       t0=start_time)
         self._field = CurrentField(**{f: getattr(self, k) for k, (f, *_) in _CURRENT.items()})
+        geometry = StationGeometry(**{f: getattr(self, k) for k, (f, *_) in _STATION.items()})
+        problems = geometry.problems()
+        if problems:
+            raise ValueError("; ".join(problems))
+        self._judge = CaptureJudge(geometry)
         self._evaluate(start_time)
 
     def advance(self, t, h):
+        # the inputs hold the vehicle's state at t (the last exchange): judge it
+        # against the station at t, then move the station to t + h
+        self._judge.update(t, (self.X, self.Y, self.Z, self.phi, self.theta, self.psi),
+                           (self.u, self.v, self.w, self.p, self.q, self.r),
+                           docking_point(self._motion, t), docking_velocity(self._motion, t),
+                           self._motion.psi)
         self._evaluate(t + h)
