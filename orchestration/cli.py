@@ -1,5 +1,5 @@
 # cli.py - the auvdock command line: argparse and dispatch to the library
-"""auvdock build | run | analyse | paths | validate."""
+"""auvdock build | run | campaign | analyse | paths | validate."""
 import argparse
 import json
 from pathlib import Path
@@ -76,6 +76,60 @@ def _cmd_run(args):
     for f in [settings.output, out / "summary.json", *figures]:
         print(f"wrote {f}")
     return 0
+
+
+def _campaign_ssps(spec, args):
+    """The SSPs a campaign system needs, built once into OUT/build (or taken from --build)."""
+    from .scenarios import CAMPAIGN_SYSTEMS, SCENARIOS, build_all
+    names = CAMPAIGN_SYSTEMS[spec.system].ssps
+    build = Path(args.build) if args.build else Path(args.out) / "build"
+    if args.build and all((build / f"{n}.ssp").exists() for n in names):
+        return {n: build / f"{n}.ssp" for n in names}
+    fmus = sorted({f for n in names for f in SCENARIOS[n].fmus})
+    print(f"building {', '.join(names)} into {build} ...", file=sys.stderr)
+    built = build_all(build, fmus=fmus, scenarios=list(names))
+    return {n: built[n] for n in names}
+
+
+def _cmd_campaign(args):
+    from .campaign import load_spec, rerun, run_campaign
+    if args.target[0] == "rerun":
+        if len(args.target) != 3:
+            print("usage: auvdock campaign rerun DIR INDEX --out D", file=sys.stderr)
+            return 2
+        row, stored = rerun(args.target[1], int(args.target[2]), args.out)
+        same = stored is not None and all(row.get(k) == stored.get(k) or _both_nan(row.get(k), stored.get(k))
+                                          for k in stored if k not in ("wall_time_s", "figures"))
+        print(json.dumps({k: v for k, v in row.items()}, indent=2, default=str))
+        print(f"wrote {args.out}; the row {'reproduces' if same else 'DIFFERS FROM'} the stored one",
+              file=sys.stderr)
+        return 0 if same else 1
+    if len(args.target) != 1:
+        print("usage: auvdock campaign SPEC.toml --out DIR", file=sys.stderr)
+        return 2
+    from .scenarios import CAMPAIGN_SYSTEMS
+    try:
+        spec = load_spec(args.target[0])
+        if spec.system not in CAMPAIGN_SYSTEMS:
+            raise ValueError(f"unknown campaign system {spec.system!r}; known: {sorted(CAMPAIGN_SYSTEMS)}")
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    ssps = _campaign_ssps(spec, args)
+    rows = run_campaign(spec, args.out, ssps, runs=args.runs, workers=args.workers,
+                        dask=args.dask, scheduler=args.scheduler, seed=args.seed)
+    summary = json.loads((Path(args.out) / "summary.json").read_text())
+    for name, r in summary["rates"].items():
+        lo, hi = r["wilson95"]
+        print(f"{name:>28}: {r['count']:5d}/{len(rows)} = {100 * r['rate']:5.1f} % "
+              f"(95 % {100 * lo:.1f}-{100 * hi:.1f} %)")
+    for f in ("runs.parquet", "summary.json", "failures.csv", "envelope.png"):
+        print(f"wrote {Path(args.out) / f}")
+    return 0
+
+
+def _both_nan(a, b):
+    return isinstance(a, float) and isinstance(b, float) and a != a and b != b
 
 
 def _cmd_crosscheck(args):
@@ -192,6 +246,16 @@ def main(argv=None):
                    default=[], help="override a parameter or input start value, e.g. "
                                     "plant.delta_r_cmd=0.5236 (SI units, rad)")
     r.set_defaults(fn=_cmd_run)
+    c = sub.add_parser("campaign", help="Monte Carlo campaign of a TOML spec (or: campaign rerun DIR INDEX)")
+    c.add_argument("target", nargs="+", metavar="SPEC.toml | rerun DIR INDEX")
+    c.add_argument("--out", required=True, help="output folder")
+    c.add_argument("--runs", type=int, help="number of runs (default: the spec's)")
+    c.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    c.add_argument("--dask", action="store_true", help="run on a Dask LocalCluster")
+    c.add_argument("--scheduler", help="run on the Dask scheduler at this address (tcp://host:8786)")
+    c.add_argument("--seed", type=int, help="seed (default: the spec's)")
+    c.add_argument("--build", help="folder of built SSPs to reuse (default: build into OUT/build)")
+    c.set_defaults(fn=_cmd_campaign)
     x = sub.add_parser("crosscheck", help="write FMI cross-check artefacts (_in.csv, _ref.csv, "
                                           "_ref.opt) for each FMU")
     x.add_argument("--out", default="crosscheck", help="output folder (default: crosscheck)")

@@ -61,6 +61,12 @@ class SimulationSettings:
         Output-to-input propagation passes at t0 (default: number of components).
     progress : callable, optional
         ``progress(t, t_stop)``, called about once a second of wall time and at the end.
+    stop_when : str, optional
+        ``"instance.output"``: end the run early, ``stop_delay`` seconds after
+        the first communication point at which this output is nonzero (a
+        latched event such as a capture), instead of at the stop time.
+    stop_delay : float
+        See ``stop_when`` [s].
     time_steps : bool
         Record the wall time of every ``fmi2DoStep`` per component, as
         ``results.step_times[name]`` (seconds, one per step), and the wall
@@ -77,6 +83,8 @@ class SimulationSettings:
     parameters: dict = field(default_factory=dict)
     initial_passes: int = None
     progress: object = None
+    stop_when: str = None
+    stop_delay: float = 0.0
     time_steps: bool = False
 
 
@@ -167,6 +175,12 @@ def simulate(system, settings=None):
         feeds = {name: [(s, so, ei) for s, so, e, ei in wiring if e == name] for name in instances}
         columns = ["time"] + [f"{name}.{v}" for name in order for v in outputs[name]]
         recorder = CsvRecorder(columns, settings.output)
+        watch = None
+        if settings.stop_when:
+            wname, _, wvar = settings.stop_when.partition(".")
+            if (wname, wvar) not in index:
+                raise WiringError(f"stop_when {settings.stop_when!r}: no such output")
+            watch, deadline = (wname, index[(wname, wvar)]), math.inf
         values = {}
         step_times = {name: [] for name in order}
 
@@ -231,11 +245,17 @@ def simulate(system, settings=None):
             if settings.progress and _time.monotonic() - wall > 1.0:
                 wall = _time.monotonic()
                 settings.progress(t_next, t_stop)
+            if watch:
+                if deadline == math.inf and values[watch[0]][watch[1]] != 0.0:
+                    deadline = t_next + settings.stop_delay
+                if t_next >= deadline - 1e-9 * h:
+                    break
+        t_end = t_next if n_steps else t0
         walls["loop"] = _time.perf_counter() - loop_start
         if settings.progress:
-            settings.progress(t0 + n_steps * h, t_stop)
+            settings.progress(t_end, t_stop)
         for name, inst in instances.items():
-            inst.call("fmi2Terminate", t_stop, inst.fmu.terminate)
+            inst.call("fmi2Terminate", t_end, inst.fmu.terminate)
         return _with_step_times(recorder.results(), step_times, walls, settings)
     except CosimError as exc:
         exc.results = _with_step_times(recorder.results(), step_times, walls, settings) if recorder else None

@@ -96,7 +96,7 @@ def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", 
            "controller_docked": bool((res[f"{ctrl}.docked"] > 0.5).any()),
            "phases_seen": sorted({int(v) for v in res[f"{ctrl}.phase"]})}
     out["judge_disagrees"] = out["captured"] != out["controller_docked"]
-    if out["capture_attempts"]:       # the latest attempt's figures at the docking plane
+    if L("nose_miss")[-1] >= 0.0:     # the latest attempt's figures at the docking plane
         out["nose_miss_m"] = float(L("nose_miss")[-1])
         out["hull_angle_deg"] = math.degrees(float(L("hull_angle")[-1]))
         out["closing_speed_mps"] = float(L("closing_speed")[-1])

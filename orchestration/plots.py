@@ -11,7 +11,7 @@ import numpy as np  # noqa: E402
 from .metrics import fit_circle  # noqa: E402
 
 __all__ = ["plot_turning_circle", "plot_lane_change", "plot_homing_candidates", "plot_judgement",
-           "plot_docking"]
+           "plot_docking", "plot_envelope"]
 
 
 def plot_turning_circle(res, out_dir, instance="plant"):
@@ -235,3 +235,42 @@ def plot_docking(res, out_dir, plant="plant", ctrl="controller", launcher="launc
                           ["path error [m]", "Y − Y_launcher [m]", "Z − Z_launcher [m]", "phase"],
                           "Tracking and launcher errors (cf. paper Fig. 12)", out_dir / "docking_errors.png"))
     return files
+
+
+def _rate_grid(rows, x, y, test, bins=5):
+    """Success rate of ``test`` over equal bins of inputs x and y: (x edges, y edges, rate, count)."""
+    xs = np.array([r.get(x, np.nan) for r in rows], float)
+    ys = np.array([r.get(y, np.nan) for r in rows], float)
+    ok = np.array([bool(test(r)) for r in rows])
+
+    def edges(v):
+        lo, hi = np.nanmin(v), np.nanmax(v)
+        return np.linspace(lo, hi, bins + 1) if hi > lo else np.array([lo - 0.5, lo + 0.5])
+    ex, ey = edges(xs), edges(ys)
+    n, _, _ = np.histogram2d(xs, ys, [ex, ey])
+    k, _, _ = np.histogram2d(xs[ok], ys[ok], [ex, ey])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return ex, ey, np.where(n > 0, k / n, np.nan), n
+
+
+def plot_envelope(rows, path, csys):
+    """Campaign heatmaps: the success rate over each pair of inputs in ``csys.heatmaps``."""
+    pairs = [(x, y) for x, y in csys.heatmaps if all(x in r and y in r for r in rows[:1])]
+    test = csys.rates[csys.success]
+    fig, axes = plt.subplots(1, max(1, len(pairs)), figsize=(6 * max(1, len(pairs)), 4.8), squeeze=False)
+    for ax, (x, y) in zip(axes[0], pairs):
+        ex, ey, rate, n = _rate_grid(rows, x, y, test)
+        mesh = ax.pcolormesh(ex, ey, rate.T, vmin=0.0, vmax=1.0, cmap="RdYlGn")
+        for i in range(len(ex) - 1):
+            for j in range(len(ey) - 1):
+                if n[i, j]:
+                    ax.text((ex[i] + ex[i + 1]) / 2, (ey[j] + ey[j + 1]) / 2,
+                            f"{100 * rate[i, j]:.0f}%\n{int(n[i, j])}", ha="center", va="center", fontsize=7)
+        ax.set_xlabel(x)
+        ax.set_ylabel(y)
+        fig.colorbar(mesh, ax=ax, label=csys.success.replace("_", " ") + " rate")
+    fig.suptitle(f"{csys.success.replace('_', ' ')}: {sum(bool(test(r)) for r in rows)}/{len(rows)} runs")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

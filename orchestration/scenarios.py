@@ -17,7 +17,7 @@ from .build import build_fmu, package_dir
 from .osp import write_osp_config, write_osp_model_description
 from .ssp import Component, System, connect_by_name, write_ssp
 
-__all__ = ["FMUS", "SCENARIOS", "build_all", "fmu_connectors"]
+__all__ = ["FMUS", "SCENARIOS", "CAMPAIGN_SYSTEMS", "build_all", "fmu_connectors"]
 
 
 @dataclass(frozen=True)
@@ -298,3 +298,123 @@ def build_all(out_dir, fmus=None, scenarios=None):
                                             osp / f"{fmu}_OspModelDescription.xml")
             built["docking-osp"] = osp
     return built
+
+
+# ---------------------------------------------------------------------------- campaigns
+@dataclass
+class RunConfig:
+    """One campaign run: which built SSP, its overrides, and when it ends."""
+
+    ssp: str
+    overrides: dict
+    stop_time: float
+    stop_when: str = None
+    stop_delay: float = 0.0
+
+
+@dataclass
+class CampaignSystem:
+    """What a campaign needs to know of a system (used by :mod:`auvdock.campaign`).
+
+    ``configure(sample) -> RunConfig``; ``evaluate(results) -> row fields``;
+    ``figures(results, out_dir) -> paths``; ``rates``: name -> test of a row,
+    reported with Wilson intervals; ``success``: the rate shown while running;
+    ``statistics``: row fields summarised by median; ``heatmaps``: (x, y)
+    pairs of inputs over which ``success`` is mapped.
+    """
+
+    ssps: tuple
+    configure: object
+    evaluate: object
+    figures: object
+    rates: dict
+    success: str
+    statistics: tuple
+    heatmaps: tuple
+
+
+DOCK_DEPTH = 10.0           # docking-point mean depth in the docking SSPs [m]
+DOCK_DISTANCE = 10.0        # docking start: the launcher this far ahead [m] (paper 5.2)
+PAPER_GRADE = 0.05          # nose miss of the paper's accuracy [m]
+
+
+def _docking_campaign_config(s):
+    """A sample of the docking envelope -> the docking or homing-docking SSP with overrides.
+
+    Angles in the sample are in degrees (``_deg``), NED, "toward" for the
+    current, wave and drift; everything else SI.  Missing inputs take the
+    nominal values (no current, no wave, the paper's heave, nominal plant).
+    """
+    from auvdock_plant.dynamics import STATE_NAMES
+    from auvdock_plant.trim import trim_at_speed
+    rad = lambda k, d=0.0: math.radians(s.get(k, d))  # noqa: E731
+    T = s.get("heave_period", 7.0)
+    cs, cd = s.get("current_speed", 0.0), rad("current_direction_deg")
+    ds, dd = s.get("drift_speed", 0.0), rad("drift_direction_deg")
+    over = {"launcher.heave_amplitude": s.get("heave_amplitude", 0.25), "launcher.heave_period": T,
+            "launcher.heave_phase": math.remainder(rad("heave_phase_deg"), 2 * math.pi),
+            "launcher.current_north": cs * math.cos(cd), "launcher.current_east": cs * math.sin(cd),
+            "launcher.current_down": s.get("current_down", 0.0),
+            "launcher.wave_amplitude": s.get("wave_amplitude", 0.0),
+            "launcher.wave_period": s.get("wave_period", 7.0),
+            "launcher.wave_direction": math.remainder(rad("wave_direction_deg"), 2 * math.pi),
+            "launcher.drift_vx": ds * math.cos(dd), "launcher.drift_vy": ds * math.sin(dd),
+            "controller.heave_period": T}      # the period is known to the controller (paper 5.2)
+    for g in ("added_mass", "damping", "lift", "thrust"):
+        over[f"plant.scale_{g}"] = s.get(f"scale_{g}", 1.0)
+    start = s.get("start", "docking")
+    if start == "docking":
+        psi = math.remainder(rad("start_heading_deg"), 2 * math.pi)         # 10 m in front of the cage, level trim, perturbed
+        X, Y, Z, u = 0.0, 0.0, DOCK_DEPTH + s.get("start_depth_offset", 0.0), s.get("start_speed", 2.0)
+        ssp, stop = "docking", s.get("stop_time", 120.0)
+    elif start == "homing":        # d from the docking point at a bearing, any heading
+        d, b = s.get("homing_distance", 100.0), rad("homing_bearing_deg", 180.0)
+        psi = math.remainder(rad("homing_heading_deg"), 2 * math.pi)
+        X, Y = DOCK_DISTANCE + d * math.cos(b), d * math.sin(b)
+        Z, u = DOCK_DEPTH + s.get("start_depth_offset", 0.0), s.get("start_speed", 2.0)
+        ssp, stop = "homing-docking", s.get("stop_time", d / 2.0 + 120.0)
+    else:
+        raise ValueError(f"start must be 'docking' or 'homing', not {start!r}")
+    x0 = trim_at_speed(u).state(X=X, Y=Y, Z=Z, psi=psi)
+    over.update({f"plant.{k}_0": float(v) for k, v in zip(STATE_NAMES, x0)})
+    return RunConfig(ssp, over, float(round(stop)), stop_when="launcher.captured", stop_delay=1.0)
+
+
+def _docking_campaign_row(res):
+    from .metrics import docking_metrics
+    m = docking_metrics(res)
+    first = m["captured"] and m["docking_attempts"] == 1 and m["capture_attempts"] == 1
+    row = {"captured": m["captured"], "first_attempt_captured": bool(first),
+           "attempts": m["docking_attempts"], "station_attempts": m["capture_attempts"],
+           "capture_status": m["capture_status"],
+           "capture_time": m.get("t_captured_s", math.nan),
+           "nose_miss": m.get("nose_miss_m", math.nan),
+           "hull_angle": math.radians(m["hull_angle_deg"]) if "hull_angle_deg" in m else math.nan,
+           "closing_speed": m.get("closing_speed_mps", math.nan),
+           "controller_docked": m["controller_docked"], "judge_disagrees": m["judge_disagrees"],
+           "go_arounds": m["go_arounds"], "plan_fallbacks": m.get("plan_fallbacks", 0),
+           "t_end": float(res.time[-1])}
+    row["paper_grade"] = bool(first and row["nose_miss"] <= PAPER_GRADE)
+    return row
+
+
+def _docking_campaign_figures(res, out_dir):
+    from .plots import plot_docking
+    return plot_docking(res, out_dir)
+
+
+CAMPAIGN_SYSTEMS = {
+    "docking": CampaignSystem(
+        ssps=("docking", "homing-docking"),
+        configure=_docking_campaign_config, evaluate=_docking_campaign_row,
+        figures=_docking_campaign_figures,
+        rates={"first_attempt_captured": lambda r: r.get("first_attempt_captured"),
+               "captured_within_3_attempts": lambda r: r.get("captured") and r.get("attempts", 9) <= 3,
+               "captured": lambda r: r.get("captured"),
+               "paper_grade_first_attempt": lambda r: r.get("paper_grade"),
+               "judge_disagrees": lambda r: r.get("judge_disagrees"),
+               "errors": lambda r: bool(r.get("error"))},
+        success="first_attempt_captured",
+        statistics=("nose_miss", "hull_angle", "closing_speed", "capture_time", "wall_time_s"),
+        heatmaps=(("current_speed", "heave_amplitude"), ("current_direction_deg", "current_speed"))),
+}

@@ -1,0 +1,132 @@
+"""Campaigns: specs, sampling, the local pool against Dask, the outputs, and the rerun of one run."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from auvdock.campaign import draw, load_spec, read_runs, rerun, run_campaign, wilson_interval
+
+SPEC = """
+[campaign]
+name = "small"
+system = "docking"
+runs = 3
+seed = 7
+
+[inputs]
+start = {choice = ["docking"]}
+heave_phase_deg = {uniform = [-180.0, 180.0]}
+current_speed = {uniform = [0.1, 0.2]}
+current_direction_deg = -90.0
+current_down = {ref = "current_speed", factor = -1.0}
+drift_speed = {ref = "current_speed"}
+drift_direction_deg = 90.0
+start_heading_deg = {normal = [0.0, 3.0], clip = [-5.0, 5.0]}
+stop_time = 12.0
+"""
+
+
+@pytest.fixture(scope="module")
+def spec(tmp_path_factory):
+    path = tmp_path_factory.mktemp("spec") / "small.toml"
+    path.write_text(SPEC)
+    return load_spec(path)
+
+
+@pytest.fixture(scope="module")
+def ssps(built):
+    return {"docking": built["docking"], "homing-docking": built["homing-docking"]}
+
+
+@pytest.fixture(scope="module")
+def local_run(spec, ssps, tmp_path_factory):
+    out = tmp_path_factory.mktemp("local")
+    return out, run_campaign(spec, out, ssps, workers=2, progress=False)
+
+
+def _comparable(row):
+    return {k: v for k, v in row.items() if k != "wall_time_s"}
+
+
+def test_draws_are_reproducible_per_index_and_follow_the_spec(spec):
+    a = [draw(spec.inputs, 7, i) for i in range(200)]
+    assert draw(spec.inputs, 7, 5) == a[5] and draw(spec.inputs, 8, 5) != a[5]
+    cur = np.array([r["current_speed"] for r in a])
+    assert cur.min() >= 0.1 and cur.max() <= 0.2
+    assert all(r["current_down"] == -r["current_speed"] and r["drift_speed"] == r["current_speed"]
+               for r in a)
+    heading = np.array([r["start_heading_deg"] for r in a])
+    assert np.abs(heading).max() <= 5.0 and 2.0 < heading.std() < 3.5   # clipped N(0, 3)
+
+
+def test_bad_spec_names_the_input(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\nx = {uniform = [1.0]}\n')
+    with pytest.raises(ValueError, match="'x'"):
+        load_spec(path)
+    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ny = {ref = "z"}\n')
+    with pytest.raises(ValueError, match="ref 'z'"):
+        load_spec(path)
+
+
+def test_wilson_interval():
+    # closed form for k = n: [n / (n + z^2), 1]
+    lo, hi = wilson_interval(100, 100)
+    assert hi == 1.0 and lo == pytest.approx(100 / (100 + 1.959963984540054 ** 2), rel=1e-12)
+    lo, hi = wilson_interval(50, 100)
+    assert (lo + hi) / 2 == pytest.approx(0.5) and 0.09 < hi - lo < 0.2
+
+
+def test_local_pool_writes_the_outputs_and_judges_by_the_launcher(local_run):
+    out, rows = local_run
+    assert [r["index"] for r in rows] == [0, 1, 2] and not any(r["error"] for r in rows)
+    stored = read_runs(out)
+    assert [_comparable(a) for a in stored] == [_comparable(b) for b in rows]
+    summary = json.loads((out / "summary.json").read_text())
+    k = sum(r["first_attempt_captured"] for r in rows)
+    assert summary["rates"]["first_attempt_captured"]["count"] == k
+    lo, hi = summary["rates"]["first_attempt_captured"]["wilson95"]
+    assert lo <= k / 3 <= hi
+    for f in ("envelope.png", "failures.csv", "spec.toml"):
+        assert (out / f).stat().st_size > 0
+    for r in rows:
+        # a captured run ended 1 s after the launcher reported the capture, not at the stop
+        # time: the crossing is judged from the samples either side of it, and the flag is
+        # an output of the step after (two 0.1 s steps at most)
+        if r["captured"]:
+            assert 1.0 <= r["t_end"] - r["capture_time"] <= 1.2 + 1e-9
+            assert 0.0 <= r["nose_miss"] <= 0.5 and r["hull_angle"] <= math.atan(0.375)
+
+
+def test_dask_local_cluster_gives_identical_rows(local_run, spec, ssps, tmp_path):
+    _, rows = local_run
+    dask_rows = run_campaign(spec, tmp_path, ssps, workers=2, dask=True, progress=False)
+    assert [_comparable(r) for r in dask_rows] == [_comparable(r) for r in rows]
+
+
+def test_rerun_reproduces_its_row(local_run, tmp_path):
+    out, rows = local_run
+    row, stored = rerun(out, 1, tmp_path)
+    assert _comparable({k: v for k, v in row.items() if k != "figures"}) == _comparable(stored)
+    assert (tmp_path / "run_1.csv").stat().st_size > 0 and (tmp_path / "docking_3d.png").exists()
+
+
+def test_a_failing_run_is_recorded_and_the_campaign_goes_on(spec, ssps, tmp_path):
+    spec.inputs = dict(spec.inputs, scale_thrust=5.0)       # above the plant's declared maximum 2.0
+    rows = run_campaign(spec, tmp_path, ssps, runs=2, workers=1, progress=False)
+    assert len(rows) == 2 and all("scale_thrust" in r["error"] for r in rows)
+    assert json.loads((tmp_path / "summary.json").read_text())["rates"]["errors"]["count"] == 2
+
+
+def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
+    from auvdock.cli import main
+    spec = tmp_path / "small.toml"
+    spec.write_text(SPEC)
+    build = str(built["docking"].parent)
+    assert main(["campaign", str(spec), "--out", str(tmp_path / "c"), "--runs", "2", "--workers", "1",
+                 "--build", build]) == 0
+    assert "first_attempt_captured" in capsys.readouterr().out
+    assert len(read_runs(tmp_path / "c")) == 2
+    # exit status 0 only if the rerun reproduces the stored row
+    assert main(["campaign", "rerun", str(tmp_path / "c"), "0", "--out", str(tmp_path / "r")]) == 0
