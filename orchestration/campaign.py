@@ -19,6 +19,9 @@ distributions of its inputs::
     start_speed = {normal = [2.0, 0.1], clip = [1.5, 2.5]}
     heave_amplitude = 0.25
 
+    [overrides]                 # optional: "instance.variable" = value, in every run
+    "controller.u_dock" = 2.0
+
 Distributions: ``uniform = [low, high]``, ``normal = [mean, std]`` (optionally
 ``clip = [low, high]``), ``choice = [a, b, ...]``, a constant, or ``ref`` to
 an input drawn earlier times ``factor`` (default 1).  Run ``index`` draws its
@@ -58,6 +61,7 @@ class CampaignSpec:
     seed: int
     inputs: dict        # name -> distribution table or constant, in the spec's order
     text: str           # the TOML as written, kept beside the results
+    overrides: dict = None   # "instance.variable" -> value, applied to every run
 
 
 def _check_distribution(name, d, earlier):
@@ -88,7 +92,10 @@ def load_spec(path):
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: {exc}") from None
-    camp, inputs = doc.get("campaign", {}), doc.get("inputs", {})
+    camp, inputs, overrides = doc.get("campaign", {}), doc.get("inputs", {}), doc.get("overrides", {})
+    for key, value in overrides.items():
+        if "." not in key or not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise ValueError(f"{path}: override {key!r} = {value!r}: expected \"instance.variable\" = number")
     for key in ("system",):
         if key not in camp:
             raise ValueError(f"{path}: [campaign] needs {key!r}")
@@ -96,7 +103,7 @@ def load_spec(path):
         _check_distribution(name, d, list(inputs)[:i])
     return CampaignSpec(name=camp.get("name", Path(path).stem), system=camp["system"],
                         runs=int(camp.get("runs", 100)), seed=int(camp.get("seed", 0)),
-                        inputs=dict(inputs), text=text)
+                        inputs=dict(inputs), text=text, overrides=dict(overrides))
 
 
 def draw(inputs, seed, index):
@@ -135,7 +142,7 @@ def _worker_setup():
 def run_task(task):
     """Run one campaign task; always returns a row (an exception becomes its ``error``).
 
-    ``task`` = dict(system, inputs, seed, index, ssps, output=None, figures_dir=None).
+    ``task`` = dict(system, inputs, seed, index, ssps, overrides={}, output=None, figures_dir=None).
     """
     _worker_setup()
     from .exceptions import CosimError
@@ -151,7 +158,8 @@ def run_task(task):
         ssp = task["ssps"][cfg.ssp]
         if ssp not in _SSP_CACHE:
             _SSP_CACHE[ssp] = read_ssp(ssp)
-        settings = SimulationSettings(stop_time=cfg.stop_time, parameters=cfg.overrides,
+        settings = SimulationSettings(stop_time=cfg.stop_time,
+                                      parameters={**cfg.overrides, **task.get("overrides", {})},
                                       stop_when=cfg.stop_when, stop_delay=cfg.stop_delay,
                                       output=task.get("output"))
         try:
@@ -172,8 +180,8 @@ def run_task(task):
 
 # ---------------------------------------------------------------------------- runners
 def _tasks(spec, ssps, runs, seed):
-    return [dict(system=spec.system, inputs=spec.inputs, seed=seed, index=i, ssps=ssps)
-            for i in range(runs)]
+    return [dict(system=spec.system, inputs=spec.inputs, seed=seed, index=i, ssps=ssps,
+                 overrides=spec.overrides or {}) for i in range(runs)]
 
 
 class _Progress:
@@ -187,12 +195,17 @@ class _Progress:
     def __call__(self, row):
         self.done += 1
         self.good += bool(row.get(self.key))
+        tty = self.stream.isatty()
+        # a log file gets a line every 10 %, a terminal one line redrawn
+        if not tty and self.done != self.total and self.done % max(1, self.total // 10):
+            return
         el = time.monotonic() - self.start
         eta = el / self.done * (self.total - self.done)
         bar = "#" * int(30 * self.done / self.total)
-        self.stream.write(f"\r[{bar:<30}] {self.done}/{self.total} runs, {self.key} "
+        cr = "\r" if tty else ""
+        self.stream.write(f"{cr}[{bar:<30}] {self.done}/{self.total} runs, {self.key} "
                           f"{100 * self.good / self.done:5.1f} %, ETA {eta / 60:5.1f} min ")
-        if self.done == self.total:
+        if self.done == self.total or not tty:
             self.stream.write("\n")
         self.stream.flush()
 
@@ -366,7 +379,8 @@ def rerun(campaign_dir, index, out_dir):
     meta = json.loads((campaign_dir / "summary.json").read_text())
     spec = tomllib.loads((campaign_dir / "spec.toml").read_text())
     stored = next((r for r in read_runs(campaign_dir) if r["index"] == int(index)), None)
-    task = dict(system=meta["system"], inputs=spec.get("inputs", {}), seed=meta["seed"],
+    task = dict(system=meta["system"], inputs=spec.get("inputs", {}), overrides=spec.get("overrides", {}),
+                seed=meta["seed"],
                 index=int(index), ssps=meta["ssps"], output=out_dir / f"run_{int(index)}.csv",
                 figures_dir=out_dir)
     # in a fresh worker process like the campaign's, so the row is bit for bit the same

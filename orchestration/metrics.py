@@ -96,6 +96,12 @@ def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", 
            "controller_docked": bool((res[f"{ctrl}.docked"] > 0.5).any()),
            "phases_seen": sorted({int(v) for v in res[f"{ctrl}.phase"]})}
     out["judge_disagrees"] = out["captured"] != out["controller_docked"]
+    # the outcome of the first attempt the station judged (0: none judged)
+    judged = L("capture_status")[L("capture_status") > 0]
+    out["first_capture_status"] = int(judged[0]) if judged.size else 0
+    missed = L("nose_miss")[L("nose_miss") >= 0.0]
+    if missed.size:
+        out["first_nose_miss_m"] = float(missed[0])
     if L("nose_miss")[-1] >= 0.0:     # the latest attempt's figures at the docking plane
         out["nose_miss_m"] = float(L("nose_miss")[-1])
         out["hull_angle_deg"] = math.degrees(float(L("hull_angle")[-1]))

@@ -363,19 +363,35 @@ def _docking_campaign_config(s):
     for g in ("added_mass", "damping", "lift", "thrust"):
         over[f"plant.scale_{g}"] = s.get(f"scale_{g}", 1.0)
     start = s.get("start", "docking")
+    current = np.array([cs * math.cos(cd), cs * math.sin(cd), s.get("current_down", 0.0)])
+    u = s.get("start_speed", 2.0)
+    Z = DOCK_DEPTH + s.get("start_depth_offset", 0.0)
     if start == "docking":
-        psi = math.remainder(rad("start_heading_deg"), 2 * math.pi)         # 10 m in front of the cage, level trim, perturbed
-        X, Y, Z, u = 0.0, 0.0, DOCK_DEPTH + s.get("start_depth_offset", 0.0), s.get("start_speed", 2.0)
+        # 10 m in front of the cage as homing leaves a vehicle: in steady flight
+        # through the water on the drifting mean axis (crabbed into the cross
+        # flow, pitched into the vertical current), not following the heave,
+        # whose phase it does not know yet; then perturbed in heading, depth
+        # and speed
+        # (the docking SSPs' axis points north: the ground track is north plus
+        # the cage's drift across it)
+        psi0, dtheta = _steady_flight_attitude(u, (u, over["launcher.drift_vy"], 0.0), current)
+        psi = math.remainder(psi0 + rad("start_heading_deg"), 2 * math.pi)
+        X, Y = 0.0, 0.0
         ssp, stop = "docking", s.get("stop_time", 120.0)
     elif start == "homing":        # d from the docking point at a bearing, any heading
         d, b = s.get("homing_distance", 100.0), rad("homing_bearing_deg", 180.0)
-        psi = math.remainder(rad("homing_heading_deg"), 2 * math.pi)
         X, Y = DOCK_DISTANCE + d * math.cos(b), d * math.sin(b)
-        Z, u = DOCK_DEPTH + s.get("start_depth_offset", 0.0), s.get("start_speed", 2.0)
+        psi, dtheta = math.remainder(rad("homing_heading_deg"), 2 * math.pi), 0.0
         ssp, stop = "homing-docking", s.get("stop_time", d / 2.0 + 120.0)
     else:
         raise ValueError(f"start must be 'docking' or 'homing', not {start!r}")
-    x0 = trim_at_speed(u).state(X=X, Y=Y, Z=Z, psi=psi)
+    trim = trim_at_speed(u)
+    x0 = trim.state(X=X, Y=Y, Z=Z, psi=psi)
+    x0[10] += dtheta
+    # the plant's velocities are over ground, in body axes: through the water
+    # at trim plus the current
+    from auvdock_plant.kinematics import rotation_zyx
+    x0[0:3] += rotation_zyx(x0[9], x0[10], x0[11]).T @ current
     over.update({f"plant.{k}_0": float(v) for k, v in zip(STATE_NAMES, x0)})
     return RunConfig(ssp, over, float(round(stop)), stop_when="launcher.captured", stop_delay=1.0)
 
@@ -386,7 +402,8 @@ def _docking_campaign_row(res):
     first = m["captured"] and m["docking_attempts"] == 1 and m["capture_attempts"] == 1
     row = {"captured": m["captured"], "first_attempt_captured": bool(first),
            "attempts": m["docking_attempts"], "station_attempts": m["capture_attempts"],
-           "capture_status": m["capture_status"],
+           "capture_status": m["capture_status"], "first_capture_status": m["first_capture_status"],
+           "first_nose_miss": m.get("first_nose_miss_m", math.nan),
            "capture_time": m.get("t_captured_s", math.nan),
            "nose_miss": m.get("nose_miss_m", math.nan),
            "hull_angle": math.radians(m["hull_angle_deg"]) if "hull_angle_deg" in m else math.nan,

@@ -171,3 +171,13 @@ def test_uncertainty_scales_the_right_groups():
     assert m.p.fin_lift_per_pair == pytest.approx(0.8 * 9.64)
     assert m.p.X_uu == pytest.approx(0.9 * -1.62)
     assert propeller_forces(m.p, 20, 1.0)[0] == pytest.approx(1.1 * propeller_forces(REMUS100, 20, 1.0)[0])
+
+
+def test_trim_at_speed_solves_over_the_whole_docking_speed_range():
+    """Every speed a campaign may start at trims (u = 2.067 m/s once sent the solver to a
+    vertical hull and raised): the residual is at round-off and the trim is level flight."""
+    from auvdock_plant.trim import trim_at_speed
+    for u in np.linspace(1.5, 2.5, 41).tolist() + [2.067012141890645]:
+        t = trim_at_speed(u)
+        assert t.residual < 1e-10 and t.u == pytest.approx(u, abs=1e-9)
+        assert abs(t.theta) < math.radians(5) and 0.0 < t.n <= 20.0

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from .dynamics import PlantModel, state_derivative
+from .dynamics import KinematicSingularity, PlantModel, state_derivative
 
 __all__ = ["TrimPoint", "trim_straight_level", "trim_at_speed"]
 
@@ -47,7 +47,12 @@ def trim_straight_level(n, model=None, *, u_guess=2.0):
         u, v, w, phi, theta, ds, dr = z
         x = np.array([u, v, w, 0, 0, 0, 0, 0, 0, phi, theta, 0, n, dr, ds, ds])
         u_in[1:4] = (dr, ds, ds)
-        xd = state_derivative(0.0, x, u_in, model)
+        try:
+            xd = state_derivative(0.0, x, u_in, model)
+        except KinematicSingularity:
+            # a trial step to a vertical hull: no trim there; a large residual
+            # sends the solver back (found from a start at u = 2.067 m/s)
+            return np.full(7, 1e3)
         return np.r_[xd[0:6], xd[8]]
 
     # The fins stall and the hull's Munk moment is destabilising, so a poor

@@ -103,6 +103,11 @@ class SmcController(CheckedSlave):
         for name, unit, lo, hi, text in _GUIDANCE:
             setattr(self, name, getattr(gp, name))
             self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
+        self.stage1_maxiter = gp.stage1_maxiter
+        self.add_variable("stage1_maxiter", "Integer", causality=PAR, vmin=1, vmax=10000,
+                          variability=Fmi2Variability.fixed,
+                          description="SLSQP iterations of a stage-1 path solve (the start "
+                                      "line is flown until the path is ready)")
         self.slice_work = gp.slice_work
         self.add_variable("slice_work", "Integer", causality=PAR, vmin=1, vmax=10000,
                           variability=Fmi2Variability.fixed,
@@ -146,6 +151,7 @@ class SmcController(CheckedSlave):
         self._cmd = self._ctrl.applied.copy()
         if self.mode == 1:
             gp = replace(GuidanceParams(), slice_work=int(self.slice_work),
+                         stage1_maxiter=int(self.stage1_maxiter),
                          **{n: getattr(self, n) for n, *_ in _GUIDANCE})
             self._guidance = DockingGuidance(gp, Phase(self.start_phase))
             self._phase = self.start_phase

@@ -82,6 +82,10 @@ class GuidanceParams:
     retry_offset: float = 30.0     # a go-around aims this far in front [m]
     run_in_offset: float = 30.0    # homing ends here on the axis; a straight run-in follows to homing_offset
     replan_tol: float = 0.01       # stage-1 prediction converged [m]
+    # SLSQP iterations of a stage-1 solve: the path is flown only once it is
+    # ready, and the start line is held meanwhile, so a long solve costs more
+    # than a rough one (see _plan_stage1)
+    stage1_maxiter: int = 200
     max_replans: int = 20
     # SLSQP iterations x path segments per control step while a path is
     # planned: bounds the work of every step (anytime planning, PredictedPlan)
@@ -425,7 +429,8 @@ class DockingGuidance:
         # at ftol 1e-7); two variables, a few steps' work
         self._start_plan(start, direction, launcher, self.p.stage2_offset, self.p.u_dock,
                          hold or ("line", start, direction, self.p.u_dock, True),
-                         segments=(1, "dubins"), good_enough=math.inf, ftol=1e-11, maxiter=200)
+                         segments=(1, "dubins"), good_enough=math.inf, ftol=1e-11,
+                         maxiter=self.p.stage1_maxiter)
 
     def _start_retry(self, position, direction, launcher):
         self.log.phase = Phase.RETRY
