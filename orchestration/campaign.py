@@ -23,7 +23,8 @@ distributions of its inputs::
     "controller.u_dock" = 2.0
 
 Distributions: ``uniform = [low, high]``, ``normal = [mean, std]`` (optionally
-``clip = [low, high]``), ``choice = [a, b, ...]``, a constant, or ``ref`` to
+``clip = [low, high]``), ``choice = [a, b, ...]``, a constant (number or
+string), or ``ref`` to
 an input drawn earlier times ``factor`` (default 1).  Run ``index`` draws its
 inputs in the spec's order from ``numpy.random.default_rng([seed, index])``,
 so any run can be redrawn alone.
@@ -65,7 +66,7 @@ class CampaignSpec:
 
 
 def _check_distribution(name, d, earlier):
-    if isinstance(d, (int, float)) and not isinstance(d, bool):
+    if isinstance(d, (int, float, str)) and not isinstance(d, bool):
         return
     if not isinstance(d, dict):
         raise ValueError(f"input {name!r}: expected a number or a table, got {d!r}")
@@ -112,7 +113,7 @@ def draw(inputs, seed, index):
     out = {}
     for name, d in inputs.items():
         if not isinstance(d, dict):
-            out[name] = float(d)
+            out[name] = d if isinstance(d, str) else float(d)
         elif "uniform" in d:
             out[name] = float(rng.uniform(*d["uniform"]))
         elif "normal" in d:

@@ -377,12 +377,13 @@ def _docking_campaign_config(s):
         psi0, dtheta = _steady_flight_attitude(u, (u, over["launcher.drift_vy"], 0.0), current)
         psi = math.remainder(psi0 + rad("start_heading_deg"), 2 * math.pi)
         X, Y = 0.0, 0.0
-        ssp, stop = "docking", s.get("stop_time", 120.0)
+        # long enough for three approaches (a go-around takes about 50 s)
+        ssp, stop = "docking", s.get("stop_time", 200.0)
     elif start == "homing":        # d from the docking point at a bearing, any heading
         d, b = s.get("homing_distance", 100.0), rad("homing_bearing_deg", 180.0)
         X, Y = DOCK_DISTANCE + d * math.cos(b), d * math.sin(b)
         psi, dtheta = math.remainder(rad("homing_heading_deg"), 2 * math.pi), 0.0
-        ssp, stop = "homing-docking", s.get("stop_time", d / 2.0 + 120.0)
+        ssp, stop = "homing-docking", s.get("stop_time", d / 2.0 + 200.0)
     else:
         raise ValueError(f"start must be 'docking' or 'homing', not {start!r}")
     trim = trim_at_speed(u)

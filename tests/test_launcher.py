@@ -70,3 +70,17 @@ def test_bad_parameter_is_discarded(built, tmp_path):
         run_launcher(built, tmp_path, stop=1.0, heave_period=0.0)
     assert err.value.status == "DISCARD" and err.value.component == "launcher"
     assert any("heave_period = 0.0 rejected" in m for m in err.value.messages)
+
+
+def test_wave_current_at_t0_is_at_the_vehicle(built):
+    """The vehicle position reaches the launcher in initialisation: the current at t0 is the
+    orbital velocity at the vehicle's start depth, not at the surface (once 0.52 m/s, not 0.17)."""
+    from auvdock_launcher.current import CurrentField, water_velocity
+    a, T, beta = 0.5, 6.0, math.pi / 2
+    res = simulate(read_ssp(built["docking"]), SimulationSettings(
+        stop_time=0.2, parameters={"launcher.wave_amplitude": a, "launcher.wave_period": T,
+                                   "launcher.wave_direction": beta}))
+    field = CurrentField(current_y=-0.2, current_z=-0.2, wave_amplitude=a, wave_period=T,
+                         wave_direction=beta)
+    expect = water_velocity(field, 0.0, res["plant.X"][0], res["plant.Y"][0], res["plant.Z"][0])
+    np.testing.assert_allclose([res[f"launcher.current_{c}"][0] for c in "xyz"], expect, atol=1e-12)

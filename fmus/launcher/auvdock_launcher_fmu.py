@@ -95,16 +95,22 @@ class Launcher(CheckedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._out = dict.fromkeys((n for n, _, _ in _OUTPUTS), 0.0)
+        self._out = dict.fromkeys((n for n, _, _ in _OUTPUTS if n.startswith("launcher")), 0.0)
         self._motion, self._field = LauncherMotion(), CurrentField()
         for name, text in (("X", "north"), ("Y", "east"), ("Z", "depth")):
             setattr(self, name, 0.0)
             self.add_variable(name, causality=IN, unit="m",
                               description=f"vehicle position, {text}, NED (from the plant output {name})")
-        for name, unit, text in _OUTPUTS:
-            deps = list(_MOTION) if name.startswith("launcher") else list(_CURRENT) + ["X", "Y", "Z"]
+        self._t = 0.0
+        for i, (name, unit, text) in enumerate(_OUTPUTS):
+            if name.startswith("launcher"):
+                deps, get = list(_MOTION), (lambda n=name: self._out[n])
+            else:
+                # direct feed-through of the vehicle position: evaluated when read,
+                # so that the value at t0 follows the position set in initialisation
+                deps, get = list(_CURRENT) + ["X", "Y", "Z"], (lambda k=i - 7: self._current()[k])
             self.add_variable(name, causality=OUT, unit=unit, description=text, depends_on=deps,
-                              getter=lambda n=name: self._out[n])
+                              getter=get)
         defaults = {**{k: getattr(LauncherMotion(), f) for k, (f, *_) in _MOTION.items()},
                     **{k: getattr(CurrentField(), f) for k, (f, *_) in _CURRENT.items()},
                     **{k: getattr(StationGeometry(), f) for k, (f, *_) in _STATION.items()}}
@@ -123,12 +129,14 @@ class Launcher(CheckedSlave):
                               depends_on=list(_STATION),
                               getter=lambda a=attr: getattr(self._judge, a))
 
+    def _current(self):
+        return water_velocity(self._field, self._t, self.X, self.Y, self.Z)
+
     def _evaluate(self, t):
         p, v = docking_point(self._motion, t), docking_velocity(self._motion, t)
-        c = water_velocity(self._field, t, self.X, self.Y, self.Z)
+        self._t = t
         self._out.update(launcher_X=p[0], launcher_Y=p[1], launcher_Z=p[2], launcher_vx=v[0],
-                         launcher_vy=v[1], launcher_vz=v[2], launcher_psi=self._motion.psi,
-                         current_x=c[0], current_y=c[1], current_z=c[2])
+                         launcher_vy=v[1], launcher_vz=v[2], launcher_psi=self._motion.psi)
 
     def initialize(self, start_time):
         self._motion = LauncherMotion(**{f: getattr(self, k) for k, (f, *_) in _MOTION.items()},
