@@ -129,3 +129,25 @@ def test_without_the_sliceable_core_a_solve_is_done_whole(monkeypatch):
     solver = ResumableSLSQP(problem_at(goal)[0], x0, bounds, 30, 3e-7)
     assert solver.advance(1) is True
     assert np.array_equal(solver.result.x, ref.x) and solver.result.nit == ref.nit
+
+
+def test_smooth_cubic_ends_straighter_than_the_shortest_one():
+    """Docking stage 1: the shortest cubic turns at nearly its tightest radius where it ends; the
+    chord-length one spreads the turn (here: end curvature 0.14 -> 0.086 1/m, tightest radius
+    6.0 -> 8.6 m) for under a centimetre of length."""
+    from auvdock_smc.guidance import smooth_cubic
+    from auvdock_smc.homing_path import PlannerSettings, plan_homing_path, segment_curvature
+    p0, p1 = np.zeros(3), np.array([4.4, 0.12, -0.15])
+    t0 = np.array([math.cos(math.radians(4.0)), 0.0, math.sin(math.radians(4.0))])
+    t1 = np.array([1.0, 0.0, 0.0])
+    stage1 = dict(segments=(1, "dubins"), good_enough=math.inf, ftol=1e-11, maxiter=200)
+    settings = PlannerSettings(**stage1)
+    shortest = plan_homing_path(p0, t0, p1, t1, 6.0, **stage1)
+    assert not getattr(shortest, "fallback", False)
+    smooth = smooth_cubic(shortest, p0, t0, p1, t1, settings)
+    assert smooth is not shortest and smooth.min_radius >= 1.4 * 6.0
+    end = lambda path: float(segment_curvature(path.segments[-1], np.array([1.0]))[0][0])  # noqa: E731
+    assert end(shortest) > 0.8 / 6.0            # the shortest path ends in a hard turn
+    assert end(smooth) < 0.65 * end(shortest)
+    # and it is barely longer (millimetres on 4.4 m)
+    assert smooth.length - shortest.length < 0.01

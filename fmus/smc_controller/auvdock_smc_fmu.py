@@ -28,6 +28,9 @@ _LAUNCHER = (("launcher_X", "m"), ("launcher_Y", "m"), ("launcher_Z", "m"), ("la
              ("launcher_vy", "m/s"), ("launcher_vz", "m/s"), ("launcher_psi", "rad"))
 _GUIDANCE = (("u_home", "m/s", 0.8, 2.6, "homing speed"), ("u_dock", "m/s", 0.8, 2.6, "docking speed"),
              ("heave_period", "s", 0.5, 60.0, "known launcher heave period"),
+             ("stage1_rho", "m", 1.0, 100.0, "minimum radius of curvature of the stage-1 path"),
+             ("stage2_offset", "m", 0.5, 50.0, "stage 2 (the docking axis tracked) starts this far "
+                                               "in front of the docking point (paper: 5 m)"),
              ("capture_radius", "m", 0.01, 2.0, "docked: nose within this of the docking axis"),
              ("align_tol", "rad", 0.01, 1.0, "docked: approach direction within this of the axis"),
              ("pitch_tol", "rad", 0.01, 1.0, "docked: hull pitch within this"))

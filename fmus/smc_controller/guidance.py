@@ -10,7 +10,7 @@ Phases (the ``phase`` output of the controller FMU)::
   point ``homing_offset`` (10 m) in front, where docking starts: the run-in
   lets the path-tracking error of a long homing settle before stage 1.
 * Stage 1 (4.2.1, Fig. 5): plan to the stage-2 entry point (``stage2_offset``,
-  5 m, in front), predict where the launcher will be after the tracking time
+  2 m in front; the paper's 5 m, see GuidanceParams), predict where the launcher will be after the tracking time
   T = L / u, re-plan to that, and repeat until the path's end moves less than
   ``replan_tol``.  Before planning, the failure judgement (sec. 6) is made; if
   docking is not possible a retry path is flown to ``retry_offset`` in front
@@ -46,7 +46,8 @@ import math
 import numpy as np
 
 from .docking_judgement import docking_possible
-from .homing_path import HomingPathPlanner, PlannerSettings, dubins_bound, unit_vector
+from .homing_path import (HomingPathPlanner, PlannerSettings, dubins_bound, path_with_tangent_lengths,
+                          unit_vector)
 from .sliding_mode import TrackReference
 
 __all__ = ["Phase", "GuidanceParams", "LauncherState", "PathFollower", "PredictedPlan",
@@ -78,7 +79,15 @@ class GuidanceParams:
     u_home: float = 2.0            # homing speed [m/s]
     u_dock: float = 2.0            # docking speed [m/s]
     homing_offset: float = 10.0    # homing ends this far in front of the launcher [m] (paper)
-    stage2_offset: float = 5.0     # stage 2 starts this far in front [m] (paper)
+    # stage 2 (the docking axis tracked as a straight line) starts this far in
+    # front [m].  The paper hands over at 5 m; here stage 1 already follows the
+    # heave in real time (its path is flown in the heaving frame), and a
+    # handover 5 m out steps the reference's turn rate from the path's end
+    # curvature to zero with 2 s left.  Over 100 runs of campaigns/paper.toml
+    # the median nose miss was 8.5 cm at 5 m, 6.4 at 3.5 m, 2.7 at 2 m and 3.0
+    # at 1 m (paper-grade 33, 38, 81, 92 %); the ``docking`` scenario at
+    # 0.2 m/s misses by 12 cm at 1 m, 6.1 at 1.5 m and 4.3 at 2 m: 2 m it is
+    stage2_offset: float = 2.0
     retry_offset: float = 30.0     # a go-around aims this far in front [m]
     run_in_offset: float = 30.0    # homing ends here on the axis; a straight run-in follows to homing_offset
     replan_tol: float = 0.01       # stage-1 prediction converged [m]
@@ -86,6 +95,13 @@ class GuidanceParams:
     # ready, and the start line is held meanwhile, so a long solve costs more
     # than a rough one (see _plan_stage1)
     stage1_maxiter: int = 200
+    # minimum radius of curvature of the stage-1 path [m].  A shortest path
+    # turns at its tightest radius just before its end, and stage 2's axis is
+    # straight: the handover then steps the reference's turn rate by U / rho
+    # (21 deg/s at rho = 6 m), which the fins cannot follow in the metres left
+    stage1_rho: float = 6.0
+    # fly stage 1 on the chord-length cubic where it is feasible (smooth_cubic)
+    stage1_smooth: bool = True
     max_replans: int = 20
     # SLSQP iterations x path segments per control step while a path is
     # planned: bounds the work of every step (anytime planning, PredictedPlan)
@@ -179,6 +195,28 @@ class PathFollower:
         return ref, dist, at_end
 
 
+def smooth_cubic(plan, p0, t0, p1, t1, settings):
+    """The cubic from (p0, t0) to (p1, t1) with both tangent magnitudes equal to the chord,
+    if it keeps the radius, speed and climb bounds; else ``plan``.
+
+    A shortest path turns at its tightest radius where it ends, so a
+    straight line flown after it (docking stage 2) starts with a step in
+    curvature of 1/rho, which the vehicle cannot follow.  The chord-length
+    cubic spreads its turning over its length and, for ends nearly aligned
+    with the chord, ends nearly straight: r''(1) = 6 (p0 - p1) + 2 D t0 + 4 D t1
+    vanishes when t0 = t1 = (p1 - p0) / D.
+    """
+    D = float(np.linalg.norm(np.asarray(p1) - np.asarray(p0)))
+    if D <= 0.0:
+        return plan
+    smooth = path_with_tangent_lengths(p0, t0, p1, t1, D, D, settings.rho, settings.fine)
+    if (smooth.min_radius >= settings.rho and smooth.min_speed >= settings.min_speed
+            and smooth.max_climb <= settings.max_climb):
+        smooth.message = "chord-length cubic (smooth end)"
+        return smooth
+    return plan
+
+
 class PredictedPlan:
     """The paper's Fig. 5 loop as a resumable task, a budget of work per :meth:`step`.
 
@@ -199,10 +237,15 @@ class PredictedPlan:
     tol : float                        convergence of the target [m]
     max_iterations : int
     lead_time : float                  time until the vehicle reaches ``start`` [s]
+    smooth : bool                      fly the cubic with both tangent magnitudes equal
+                                       to the chord instead of the shortest one,
+                                       where it keeps the radius bound (see
+                                       :func:`smooth_cubic`)
     """
 
     def __init__(self, start, direction, end_point, end_tangent, speed, settings, tol, max_iterations,
-                 lead_time=0.0):
+                 lead_time=0.0, smooth=False):
+        self.smooth = smooth
         self.start, self.direction = np.asarray(start, float), np.asarray(direction, float)
         self.end_point, self.end_tangent = end_point, end_tangent
         self.speed, self.settings, self.tol, self.max_iterations = speed, settings, tol, max_iterations
@@ -237,6 +280,9 @@ class PredictedPlan:
 
     def _planned(self, plan):
         """One iteration of Fig. 5 done: converged, or re-plan for the moved target."""
+        if self.smooth:
+            plan = smooth_cubic(plan, self._planner.p0, self._planner.t0, self._planner.p1,
+                                self._planner.t1, self.settings)
         self.iterations += 1
         self.fallbacks += bool(getattr(plan, "fallback", False))
         T = self.lead_time + plan.length / self.speed
@@ -374,7 +420,8 @@ class DockingGuidance:
         """The path's end tangent: along the drifting axis, T s ahead."""
         return unit(self._ground_velocity(launcher, self.p.u_dock, T, heave=False))
 
-    def _start_plan(self, position, direction, launcher, offset, speed, hold, lead=0.0, **settings):
+    def _start_plan(self, position, direction, launcher, offset, speed, hold, lead=0.0, smooth=False,
+                    **settings):
         """Start planning a path to ``offset`` in front of where the launcher will be (Fig. 5).
 
         The plan is computed a budget of work per control step
@@ -384,12 +431,12 @@ class DockingGuidance:
         sooner is joined by the line (the lead-in), so the path takes over from
         the hold without a jump.
         """
-        settings = PlannerSettings(rho=self.p.rho, **settings)
+        settings = PlannerSettings(**{"rho": self.p.rho, **settings})
         start = position + lead * speed * direction
         self._task = PredictedPlan(start, direction,
                                    partial(self._target_point, launcher, offset, self._current.copy()),
                                    partial(self._target_tangent, launcher), speed, settings,
-                                   self.p.replan_tol, self.p.max_replans, lead_time=lead)
+                                   self.p.replan_tol, self.p.max_replans, lead_time=lead, smooth=smooth)
         self._lead_in = position if lead > 0.0 else None
         self._hold, self.follower, self.log.planning = hold, None, True
         self._advance_plan()
@@ -422,7 +469,7 @@ class DockingGuidance:
         # relative to the heave, moving as it does relative to it
         o, o1, _, _ = self._heave_frame(launcher, self.p.u_dock)
         start, direction = position - o, unit(velocity - o1)
-        # the 5 m stage-1 path is nearly straight: one cubic (eq. 4.1) is taken if it
+        # the stage-1 path is nearly straight: one cubic (eq. 4.1) is taken if it
         # is feasible, and solved to the end of its flat valley, where lengths
         # within a millimetre differ by centimetres in shape, and the shape sets
         # how the nose meets the cage (heave phase 90 deg at 0.2 m/s: 3.1 cm, 20 cm
@@ -430,7 +477,8 @@ class DockingGuidance:
         self._start_plan(start, direction, launcher, self.p.stage2_offset, self.p.u_dock,
                          hold or ("line", start, direction, self.p.u_dock, True),
                          segments=(1, "dubins"), good_enough=math.inf, ftol=1e-11,
-                         maxiter=self.p.stage1_maxiter)
+                         maxiter=self.p.stage1_maxiter, rho=self.p.stage1_rho,
+                         smooth=self.p.stage1_smooth)
 
     def _start_retry(self, position, direction, launcher):
         self.log.phase = Phase.RETRY
