@@ -9,5 +9,7 @@ auvdock run docking --ssp "$OUT/build/docking.ssp" --out "$OUT/docking-0.2"
 auvdock run docking --ssp "$OUT/build/docking.ssp" --out "$OUT/docking-0.1" --current 0.1
 auvdock run homing-docking --ssp "$OUT/build/homing-docking.ssp" --out "$OUT/homing-docking"
 auvdock run docking-retry --ssp "$OUT/build/docking-retry.ssp" --out "$OUT/docking-retry"
+# the paper's docking over 100 held-out conditions (heave phase, current, start state), judged by the launcher
+auvdock campaign campaigns/paper.toml --out "$OUT/campaign-paper" --build "$OUT/build"
 auvdock run lane-change --ssp "$OUT/build/lane-change.ssp" --out "$OUT/lane-change"
 auvdock run turning-circle --ssp "$OUT/build/turning-circle.ssp" --out "$OUT/turning-circle"
