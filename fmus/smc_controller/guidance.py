@@ -91,10 +91,12 @@ class GuidanceParams:
     retry_offset: float = 30.0     # a go-around aims this far in front [m]
     run_in_offset: float = 30.0    # homing ends here on the axis; a straight run-in follows to homing_offset
     replan_tol: float = 0.01       # stage-1 prediction converged [m]
-    # SLSQP iterations of a stage-1 solve: the path is flown only once it is
-    # ready, and the start line is held meanwhile, so a long solve costs more
-    # than a rough one (see _plan_stage1)
-    stage1_maxiter: int = 200
+    # SLSQP iterations of a stage-1 solve.  The start line is held until the
+    # path is ready, and the chord-length cubic usually replaces the shortest
+    # one (stage1_smooth), so a long solve buys nothing: over 100 runs of
+    # campaigns/paper.toml, 200 iterations (8 steps of planning) gave 81 %
+    # paper-grade, 20 iterations (1-2 steps) 84 %
+    stage1_maxiter: int = 20
     # minimum radius of curvature of the stage-1 path [m].  A shortest path
     # turns at its tightest radius just before its end, and stage 2's axis is
     # straight: the handover then steps the reference's turn rate by U / rho
@@ -470,10 +472,9 @@ class DockingGuidance:
         o, o1, _, _ = self._heave_frame(launcher, self.p.u_dock)
         start, direction = position - o, unit(velocity - o1)
         # the stage-1 path is nearly straight: one cubic (eq. 4.1) is taken if it
-        # is feasible, and solved to the end of its flat valley, where lengths
-        # within a millimetre differ by centimetres in shape, and the shape sets
-        # how the nose meets the cage (heave phase 90 deg at 0.2 m/s: 3.1 cm, 20 cm
-        # at ftol 1e-7); two variables, a few steps' work
+        # is feasible; its shortest form is replaced by the chord-length cubic
+        # where that keeps the bounds (stage1_smooth), so the solve needs only
+        # stage1_maxiter iterations, a step or two of work
         self._start_plan(start, direction, launcher, self.p.stage2_offset, self.p.u_dock,
                          hold or ("line", start, direction, self.p.u_dock, True),
                          segments=(1, "dubins"), good_enough=math.inf, ftol=1e-11,
