@@ -250,7 +250,7 @@ def simulate(system, settings=None):
                     deadline = t_next + settings.stop_delay
                 if t_next >= deadline - 1e-9 * h:
                     break
-        t_end = t_next if n_steps else t0
+        t_end = t_next                  # the stop time, or earlier after stop_when
         walls["loop"] = _time.perf_counter() - loop_start
         if settings.progress:
             settings.progress(t_end, t_stop)

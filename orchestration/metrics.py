@@ -80,7 +80,7 @@ def lane_change_metrics(res, refs, plant="plant", ctrl="controller", settle=40.0
     return out
 
 
-def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", after=10.0):
+def docking_metrics(res, ctrl="controller", launcher="launcher", after=10.0):
     """Docking figures: the station's judgement, the controller's belief beside it, path errors.
 
     Success is the launcher's ``captured`` (ground truth from the plant's
@@ -109,7 +109,6 @@ def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", 
     k_end = int(np.argmax(captured)) if captured.any() else len(t) - 1
     if captured.any():
         out["t_captured_s"] = float(L("capture_time")[-1])
-        out["first_attempt_captured"] = out["capture_attempts"] == 1
     # up to the capture (or the end): after it the vehicle is in the cage
     sel = (t >= t[0] + after) & (t <= t[k_end])
     out[f"max_path_error_after_{after:.0f}s_m"] = (float(res[f"{ctrl}.path_error"][sel].max())
@@ -123,6 +122,9 @@ def docking_metrics(res, plant="plant", ctrl="controller", launcher="launcher", 
     entered = np.flatnonzero(np.diff(phase) != 0) + 1
     out["docking_attempts"] = int(np.sum(phase[entered] == 2) + (phase[0] == 2))
     out["go_arounds"] = int(np.sum(phase[entered] == 5))
+    # captured on the first approach flown and the first entry into the funnel
+    out["first_attempt_captured"] = bool(out["captured"] and out["docking_attempts"] == 1
+                                         and out["capture_attempts"] == 1)
     if f"{ctrl}.plans" in res:
         out["plans"] = int(res[f"{ctrl}.plans"][-1])
         out["plan_fallbacks"] = int(res[f"{ctrl}.plan_fallbacks"][-1])

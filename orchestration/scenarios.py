@@ -335,7 +335,6 @@ class CampaignSystem:
 
 DOCK_DEPTH = 10.0           # docking-point mean depth in the docking SSPs [m]
 DOCK_DISTANCE = 10.0        # docking start: the launcher this far ahead [m] (paper 5.2)
-PAPER_GRADE = 0.05          # nose miss of the paper's accuracy [m]
 
 
 def _docking_campaign_config(s):
@@ -346,6 +345,7 @@ def _docking_campaign_config(s):
     nominal values (no current, no wave, the paper's heave, nominal plant).
     """
     from auvdock_plant.dynamics import STATE_NAMES
+    from auvdock_plant.kinematics import rotation_zyx
     from auvdock_plant.trim import trim_at_speed
     rad = lambda k, d=0.0: math.radians(s.get(k, d))  # noqa: E731
     T = s.get("heave_period", 7.0)
@@ -391,17 +391,17 @@ def _docking_campaign_config(s):
     x0[10] += dtheta
     # the plant's velocities are over ground, in body axes: through the water
     # at trim plus the current
-    from auvdock_plant.kinematics import rotation_zyx
     x0[0:3] += rotation_zyx(x0[9], x0[10], x0[11]).T @ current
     over.update({f"plant.{k}_0": float(v) for k, v in zip(STATE_NAMES, x0)})
     return RunConfig(ssp, over, float(round(stop)), stop_when="launcher.captured", stop_delay=1.0)
 
 
 def _docking_campaign_row(res):
+    from auvdock_launcher.capture import PAPER_GRADE_MISS
     from .metrics import docking_metrics
     m = docking_metrics(res)
-    first = m["captured"] and m["docking_attempts"] == 1 and m["capture_attempts"] == 1
-    row = {"captured": m["captured"], "first_attempt_captured": bool(first),
+    first = m["first_attempt_captured"]
+    row = {"captured": m["captured"], "first_attempt_captured": first,
            "attempts": m["docking_attempts"], "station_attempts": m["capture_attempts"],
            "capture_status": m["capture_status"], "first_capture_status": m["first_capture_status"],
            "first_nose_miss": m.get("first_nose_miss_m", math.nan),
@@ -412,7 +412,7 @@ def _docking_campaign_row(res):
            "controller_docked": m["controller_docked"], "judge_disagrees": m["judge_disagrees"],
            "go_arounds": m["go_arounds"], "plan_fallbacks": m.get("plan_fallbacks", 0),
            "t_end": float(res.time[-1])}
-    row["paper_grade"] = bool(first and row["nose_miss"] <= PAPER_GRADE)
+    row["paper_grade"] = bool(first and row["nose_miss"] <= PAPER_GRADE_MISS)
     return row
 
 

@@ -86,8 +86,7 @@ def test_local_pool_writes_the_outputs_and_judges_by_the_launcher(local_run):
     summary = json.loads((out / "summary.json").read_text())
     k = sum(r["first_attempt_captured"] for r in rows)
     assert summary["rates"]["first_attempt_captured"]["count"] == k
-    lo, hi = summary["rates"]["first_attempt_captured"]["wilson95"]
-    assert lo <= k / 3 <= hi
+    assert summary["rates"]["first_attempt_captured"]["wilson95"] == pytest.approx(list(wilson_interval(k, 3)))
     for f in ("envelope.png", "failures.csv", "spec.toml"):
         assert (out / f).stat().st_size > 0
     for r in rows:
