@@ -84,3 +84,21 @@ def test_wave_current_at_t0_is_at_the_vehicle(built):
                          wave_direction=beta)
     expect = water_velocity(field, 0.0, res["plant.X"][0], res["plant.Y"][0], res["plant.Z"][0])
     np.testing.assert_allclose([res[f"launcher.current_{c}"][0] for c in "xyz"], expect, atol=1e-12)
+
+
+def test_wave_current_rate_is_the_time_derivative(built, tmp_path):
+    """current_dot is d/dt of current at a fixed point: central differences of the recorded
+    current agree to O(h^2), (omega h)^2 / 6 = 0.2 % of the amplitude at 6 s and h = 0.1 s."""
+    a, T, Z = 0.5, 6.0, 10.0
+    res = run_launcher(built, tmp_path, stop=12.0, wave_amplitude=a, wave_period=T,
+                       wave_direction=0.7, current_east=0.2, Z=Z)
+    t = res.time
+    omega = 2 * math.pi / T
+    amp = a * omega * omega * math.exp(-omega ** 2 / 9.81 * Z)
+    for c in "xyz":
+        rate = res[f"launcher.current_dot_{c}"]
+        fd = np.gradient(res[f"launcher.current_{c}"], t)
+        assert np.abs(fd[1:-1] - rate[1:-1]).max() < 0.01 * amp
+    # the acceleration is the velocity's amplitude times omega, a quarter period ahead
+    acc = np.sqrt(sum(res[f"launcher.current_dot_{c}"] ** 2 for c in "xyz"))
+    np.testing.assert_allclose(acc, amp, rtol=1e-9)

@@ -147,3 +147,31 @@ def test_default_substep_within_a_millimetre(built):
         assert np.linalg.norm(default - ref) < 1e-3
         # and the vehicle did turn hard (so the criterion was tested on a real manoeuvre)
         assert np.linalg.norm(ref[:2]) < 20.0
+
+
+def test_a_neutral_hull_moves_with_the_water_of_a_wave(built):
+    """In an oscillating flow the Froude-Krylov and added-mass forces carry the hull along.
+
+    Surge of a stopped REMUS in u_c = A sin(wt): (m + m_a) u_r_dot = (B/g - m) u_c_dot + drag,
+    so the velocity through the water is (B/g - m) / (m + m_a) = 2 % of the water's.  Given
+    only the water velocity (its rate left at 0: Fossen's constant-current form) the hull
+    would barely move and the water would flow past it at nearly its full speed.
+    """
+    from conftest import started, stepped
+    A, T, h = 0.2, 7.0, 0.1
+    w = 2 * math.pi / T
+    times = np.arange(0.0, 2 * T, h)
+    rel = {}
+    for with_rate in (True, False):
+        inst = started(built["AuvPlant"], "plant", {"Z_0": 10.0})
+        try:
+            inputs = [{"current_x": A * math.sin(w * t),
+                       "current_dot_x": A * w * math.cos(w * t) if with_rate else 0.0} for t in times]
+            out = stepped(inst, 0.0, h, inputs, ["u"])
+        finally:
+            inst.close()
+        u = np.array([o[0] for o in out])
+        u_c = A * np.sin(w * (times + h))
+        rel[with_rate] = np.abs(u - u_c)[times >= T].max()
+    assert rel[True] < 0.05 * A
+    assert rel[False] > 0.5 * A

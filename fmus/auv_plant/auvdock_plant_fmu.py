@@ -7,7 +7,7 @@ from pythonfmu import DefaultExperiment, Fmi2Causality
 
 from auvdock_fmu_base.checked_slave import CheckedSlave, StepRejected
 from auvdock_plant.dynamics import (INPUT_NAMES, STATE_NAMES, KinematicSingularity,
-                                    PlantModel, state_derivative)
+                                    PlantModel, inputs_after, state_derivative)
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
 from auvdock_plant.parameters import REMUS100
 
@@ -47,7 +47,14 @@ _INPUTS = {
     "current_x": ("m/s", "ocean current toward north, NED earth frame", (-5, 5)),
     "current_y": ("m/s", "ocean current toward east, NED earth frame", (-5, 5)),
     "current_z": ("m/s", "ocean current downward, NED earth frame", (-5, 5)),
+    "current_dot_x": ("m/s2", "rate of the water velocity toward north, NED earth frame "
+                      "(0 for a steady current; a wave's orbital acceleration)", (-10, 10)),
+    "current_dot_y": ("m/s2", "rate of the water velocity toward east, NED earth frame", (-10, 10)),
+    "current_dot_z": ("m/s2", "rate of the water velocity downward, NED earth frame", (-10, 10)),
 }
+# the water's rate was added later: registered last, so the value references
+# of the first variables stay as they were
+_LATER = ("current_dot_x", "current_dot_y", "current_dot_z")
 _SCALES = ("added_mass", "damping", "lift", "thrust")
 
 
@@ -63,11 +70,8 @@ class AuvPlant(CheckedSlave):
         super().__init__(**kwargs)
         self._x = np.zeros(len(STATE_NAMES))
         self._model = None
-        for name in INPUT_NAMES:
-            unit, text, rng = _INPUTS[name]
-            setattr(self, name, 0.0)
-            self.add_variable(name, causality=IN, unit=unit, description=text,
-                              vmin=rng and rng[0], vmax=rng and rng[1])
+        for name in (n for n in INPUT_NAMES if n not in _LATER):
+            self._add_input(name)
         for i, name in enumerate(STATE_NAMES):
             unit, text = _STATES[name]
             self.add_variable(name, causality=OUT, unit=unit, description=text,
@@ -86,6 +90,14 @@ class AuvPlant(CheckedSlave):
         self.sub_step = DEFAULT_SUB_STEP
         self.add_variable("sub_step", causality=PAR, unit="s", vmin=1e-4, vmax=0.1,
                           description="RK4 integration sub-step inside each communication step")
+        for name in _LATER:
+            self._add_input(name)
+
+    def _add_input(self, name):
+        unit, text, rng = _INPUTS[name]
+        setattr(self, name, 0.0)
+        self.add_variable(name, causality=IN, unit=unit, description=text,
+                          vmin=rng and rng[0], vmax=rng and rng[1])
 
     def initialize(self, start_time):
         self._model = PlantModel.from_parameters(
@@ -95,7 +107,8 @@ class AuvPlant(CheckedSlave):
     def advance(self, t, h):
         u = np.array([getattr(self, name) for name in INPUT_NAMES], dtype=float)
         try:
-            x = integrate_fixed(state_derivative, t, self._x, h, self.sub_step, u, self._model)
+            x = integrate_fixed(lambda tau, x: state_derivative(tau, x, inputs_after(u, tau - t), self._model),
+                                t, self._x, h, self.sub_step)
         except KinematicSingularity as exc:
             raise StepRejected(f"theta: {exc}") from None
         bad = [name for name, value in zip(STATE_NAMES, x) if not math.isfinite(value)]

@@ -5,15 +5,23 @@ State x (16): nu = [u v w p q r] (body, m/s and rad/s), eta = [X Y Z phi theta
 psi] (NED, m and rad, ZYX Euler angles), then the actual actuator positions
 [n, delta_r, delta_sp, delta_ss] (rps, rad).
 
-Input u (7): commands [n_cmd, delta_r_cmd, delta_sp_cmd, delta_ss_cmd] and the
-ocean current [current_x, current_y, current_z] in NED [m/s].
+Input u (10): commands [n_cmd, delta_r_cmd, delta_sp_cmd, delta_ss_cmd], the
+water velocity at the vehicle [current_x, current_y, current_z] in NED [m/s],
+and its rate [current_dot_x, current_dot_y, current_dot_z] in NED [m/s^2]
+(the last three may be left off: a current constant in time).
 
-With nu_r = nu - [R^T v_c; 0] the velocity relative to a uniform current,
+With nu_r = nu - [R^T v_c; 0] the velocity relative to the water,
 
     M_RB nu_dot + C_RB(nu) nu + M_A nu_r_dot + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta)
-        = tau_prop + tau_fins + tau_lift
+        = tau_prop + tau_fins + tau_lift + tau_FK
 
-and nu_r_dot = nu_dot + [omega x R^T v_c; 0] for a current constant in NED.
+and nu_r_dot = nu_dot + [omega x R^T v_c - R^T v_c_dot; 0].  In an unsteady
+flow (the orbital velocity of a wave) the pressure gradient that accelerates
+the water pushes on the displaced volume too: the Froude-Krylov force
+tau_FK = [(B/g) R^T v_c_dot; r_b x (B/g) R^T v_c_dot] (Morison's inertia term,
+Faltinsen 1990, ch. 7).  With the added-mass term, a neutrally buoyant body
+in a long wave moves with the water.  For a current constant in time both
+vanish and this is Fossen's (2021, sec. 10.3) irrotational-current form.
 """
 from dataclasses import dataclass
 import math
@@ -29,12 +37,13 @@ from .rigid_body import (added_mass_matrix, coriolis_forces, restoring_forces,
                          rigid_body_mass_matrix)
 
 __all__ = ["STATE_NAMES", "INPUT_NAMES", "PlantModel", "KinematicSingularity",
-           "generalized_forces", "state_derivative"]
+           "generalized_forces", "state_derivative", "inputs_after"]
 
 STATE_NAMES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi",
                "n", "delta_r", "delta_sp", "delta_ss")
 INPUT_NAMES = ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd",
-               "current_x", "current_y", "current_z")
+               "current_x", "current_y", "current_z",
+               "current_dot_x", "current_dot_y", "current_dot_z")
 
 # Euler kinematics are singular at theta = +-90 deg; stop well before.
 _MIN_COS_THETA = math.cos(math.radians(85.0))
@@ -82,7 +91,7 @@ def _sum6(*terms):
     return [sum(column) for column in zip(*terms)]
 
 
-def generalized_forces(model, nu, eta, actual, current_ned):
+def generalized_forces(model, nu, eta, actual, current_ned, current_rate_ned=(0.0, 0.0, 0.0)):
     """Everything but the inertia: returns (rhs, nu_r) with M nu_dot = rhs.
 
     Parameters
@@ -91,7 +100,8 @@ def generalized_forces(model, nu, eta, actual, current_ned):
     nu : sequence of 6 floats     body velocities [m/s, rad/s]
     eta : sequence of 6 floats    NED position [m] and Euler angles [rad]
     actual : sequence of 4 floats [n rps, delta_r, delta_sp, delta_ss rad]
-    current_ned : sequence of 3 floats  ocean current in NED [m/s]
+    current_ned : sequence of 3 floats  water velocity in NED [m/s]
+    current_rate_ned : sequence of 3 floats  its rate of change in NED [m/s^2]
 
     Returns
     -------
@@ -110,12 +120,22 @@ def generalized_forces(model, nu, eta, actual, current_ned):
     U_r = math.sqrt(nu_r[0] ** 2 + nu_r[1] ** 2 + nu_r[2] ** 2)
     fade = math.exp(-p.linear_damping_fade * U_r)
     linear = tuple(-d * fade * v for d, v in zip(model.D_L0, nu_r))
-    # The current seen from the rotating body frame changes (omega x v_c);
-    # its added-mass reaction is M_A times that change.
+    # The water seen from the rotating body frame changes by omega x v_c - R^T v_c_dot;
+    # the added mass reacts to that change, and the Froude-Krylov force
+    # (B/g) R^T v_c_dot acts at the CB (module docstring)
+    ax, ay, az = current_rate_ned[0], current_rate_ned[1], current_rate_ned[2]
+    a_c = (R[0][0] * ax + R[1][0] * ay + R[2][0] * az,
+           R[0][1] * ax + R[1][1] * ay + R[2][1] * az,
+           R[0][2] * ax + R[1][2] * ay + R[2][2] * az)
     w1, w2, w3 = nu[3], nu[4], nu[5]
-    dv = (w2 * v_c[2] - w3 * v_c[1], w3 * v_c[0] - w1 * v_c[2], w1 * v_c[1] - w2 * v_c[0])
-    current_reaction = tuple(-(row[0] * dv[0] + row[1] * dv[1] + row[2] * dv[2])
-                             for row in model.M_A_rows)
+    dv = (w2 * v_c[2] - w3 * v_c[1] - a_c[0], w3 * v_c[0] - w1 * v_c[2] - a_c[1],
+          w1 * v_c[1] - w2 * v_c[0] - a_c[2])
+    m_d = p.B / p.g
+    f_fk = (m_d * a_c[0], m_d * a_c[1], m_d * a_c[2])
+    current_reaction = tuple(-(row[0] * dv[0] + row[1] * dv[1] + row[2] * dv[2]) + fk
+                             for row, fk in zip(model.M_A_rows, (
+                                 *f_fk, p.y_b * f_fk[2] - p.z_b * f_fk[1],
+                                 p.z_b * f_fk[0] - p.x_b * f_fk[2], p.x_b * f_fk[1] - p.y_b * f_fk[0])))
     rhs = _sum6(propeller_forces(p, actual[0], nu_r[0]),
                 fin_forces(p, nu_r, actual[1], actual[2], actual[3])[0],
                 body_lift(p, nu_r),
@@ -144,7 +164,7 @@ def state_derivative(t, x, u, model):
     if cth < _MIN_COS_THETA:
         raise KinematicSingularity(
             f"pitch theta = {math.degrees(theta):.1f} deg is past +-85 deg")
-    rhs, _ = generalized_forces(model, nu, eta, actual, u[4:7])
+    rhs, _ = generalized_forces(model, nu, eta, actual, u[4:7], u[7:10] if len(u) >= 10 else (0.0, 0.0, 0.0))
     # eta_dot = J(eta) nu (Fossen eq. 2.40)
     R = rotation_zyx_rows(phi, theta, psi)
     sphi, cphi, tth = math.sin(phi), math.cos(phi), math.tan(theta)
@@ -160,3 +180,15 @@ def state_derivative(t, x, u, model):
                    (sphi * q + cphi * r) / cth)
     x_dot[12:16] = actuator_rates(model.p, u[0:4], actual)
     return x_dot
+
+
+def inputs_after(u, dt):
+    """The input vector dt seconds on, the water velocity advanced by its rate (first-order hold).
+
+    A host holds every input over a communication step; the water velocity of
+    a wave changes along it, and its rate is an input, so the plant ramps it.
+    """
+    u = np.array(u, dtype=float)
+    if u.size >= 10:
+        u[4:7] += dt * u[7:10]
+    return u

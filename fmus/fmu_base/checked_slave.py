@@ -35,6 +35,7 @@ __all__ = ["CheckedSlave", "StepRejected", "UNITS"]
 UNITS = {
     "m": {"m": "1"},
     "m/s": {"m": "1", "s": "-1"},
+    "m/s2": {"m": "1", "s": "-2"},
     "rad": {"rad": "1"},
     "rad/s": {"rad": "1", "s": "-1"},
     "1/s": {"s": "-1"},

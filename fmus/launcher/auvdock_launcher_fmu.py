@@ -6,7 +6,7 @@ from pythonfmu import DefaultExperiment, Fmi2Causality
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_launcher.capture import CaptureJudge, StationGeometry
-from auvdock_launcher.current import CurrentField, water_velocity
+from auvdock_launcher.current import CurrentField, water_acceleration, water_velocity
 from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
@@ -56,6 +56,10 @@ _VEHICLE = (("phi", "rad", "vehicle roll angle, zyx Euler"), ("theta", "rad", "v
             ("v", "m/s", "vehicle sway velocity, body frame"), ("w", "m/s", "vehicle heave velocity, body frame"),
             ("p", "rad/s", "vehicle roll rate, body frame"), ("q", "rad/s", "vehicle pitch rate, body frame"),
             ("r", "rad/s", "vehicle yaw rate, body frame"))
+# the water's rate at the vehicle (added after the judgement, so registered last)
+_CURRENT_RATE = (("current_dot_x", "m/s2", "rate of the water velocity at the vehicle, north (feeds the plant)"),
+                 ("current_dot_y", "m/s2", "rate of the water velocity at the vehicle, east (feeds the plant)"),
+                 ("current_dot_z", "m/s2", "rate of the water velocity at the vehicle, down (feeds the plant)"))
 # judgement outputs: name -> (kind, unit, description, attribute of CaptureJudge)
 _JUDGEMENT = {
     "captured": ("Boolean", None, "the vehicle is captured by the station (latched; ground truth)",
@@ -128,9 +132,16 @@ class Launcher(CheckedSlave):
             self.add_variable(name, kind, causality=OUT, unit=unit, description=text,
                               depends_on=list(_STATION),
                               getter=lambda a=attr: getattr(self._judge, a))
+        for k, (name, unit, text) in enumerate(_CURRENT_RATE):
+            self.add_variable(name, causality=OUT, unit=unit, description=text,
+                              depends_on=list(_CURRENT) + ["X", "Y", "Z"],
+                              getter=lambda k=k: self._current_rate()[k])
 
     def _current(self):
         return water_velocity(self._field, self._t, self.X, self.Y, self.Z)
+
+    def _current_rate(self):
+        return water_acceleration(self._field, self._t, self.X, self.Y, self.Z)
 
     def _evaluate(self, t):
         p, v = docking_point(self._motion, t), docking_velocity(self._motion, t)
