@@ -97,10 +97,20 @@ def test_robust_to_20_percent_model_error(built, scale):
 
 
 def test_saturation_recovers_without_overshoot(built):
-    """A 15 m lane change with e_max = 5 m holds the rudder at its limit for seconds, then recovers."""
+    """A 15 m lane change with e_max = 5 m holds the rudder at its limit for seconds, then recovers.
+
+    The limit is +-30 deg narrowed to the deflections within the stall (plus its margin) of
+    the rudder's local flow angle, atan2(v + r x_fin, u), from the state the command was
+    computed from (one step earlier)."""
+    from auvdock_plant.parameters import REMUS100 as P
     res, m = run(built, stop=100.0, **{"controller.Y_ref": 15.0, "controller.e_max": 5.0})
-    saturated = np.abs(res["controller.delta_r_cmd"]) >= FIN_MAX - 1e-9
-    assert saturated.sum() * 0.1 >= 1.0          # at least a second at +-30 deg
+    flow = np.arctan2(res["plant.v"] + res["plant.r"] * P.x_fin, res["plant.u"])[:-1]
+    reach = P.fin_stall + DEFAULT_GAINS.stall_margin
+    lo, hi = np.maximum(flow - reach, -FIN_MAX), np.minimum(flow + reach, FIN_MAX)
+    cmd = res["controller.delta_r_cmd"][1:]
+    assert np.all((cmd >= lo - 1e-9) & (cmd <= hi + 1e-9))
+    saturated = (np.abs(cmd - lo) < 1e-9) | (np.abs(cmd - hi) < 1e-9)
+    assert saturated.sum() * 0.1 >= 1.0          # at least a second at the limit
     assert m["overshoot_Y"] <= 0.10
     assert abs(res["plant.Y"][-1] - 15.0) < 0.01
 

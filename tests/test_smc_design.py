@@ -105,3 +105,20 @@ def test_analyse_cli_exit_codes(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "auvdock", "analyse", "--set", "steer.poles=0.3,-0.4,-0.45"],
                          capture_output=True, text=True)
     assert bad.returncode == 1 and "FAILED" in bad.stdout
+
+
+def test_fin_commands_stay_within_the_stall_of_the_local_flow(ctrl):
+    """The rudder bounds are the rudder's local flow angle +- (stall + margin), clipped at
+    +-30 deg; the stern planes' likewise from theirs (flow angles as in the plant's fin model)."""
+    import math as m
+    g, p = ctrl.gains, ctrl.model.p
+    y = np.r_[2.0, 0.3, -0.1, 0.0, 0.05, -0.3, np.zeros(6)]
+    (lo_r, hi_r), (lo_s, hi_s) = ctrl.fin_limits(y, (0.0, 0.0, 0.0))
+    reach = p.fin_stall + g.stall_margin
+    a_r = m.atan2(0.3 - 0.3 * p.x_fin, 2.0)
+    a_s = -m.atan2(-0.1 - 0.05 * p.x_fin, 2.0)
+    assert (lo_r, hi_r) == pytest.approx((max(-g.fin_max, a_r - reach), min(g.fin_max, a_r + reach)))
+    assert (lo_s, hi_s) == pytest.approx((max(-g.fin_max, a_s - reach), min(g.fin_max, a_s + reach)))
+    # the flow is through the water: a cross current moves the rudder's window
+    (lo_c, hi_c), _ = ctrl.fin_limits(y, (0.0, 0.3, 0.0))     # psi = 0: body y is east
+    assert (lo_c + hi_c) / 2 == pytest.approx(m.atan2(-0.3 * p.x_fin, 2.0), abs=1e-12) or hi_c == g.fin_max

@@ -135,6 +135,12 @@ class SmcController(CheckedSlave):
                 setattr(self, f"{mode}_{attr}", getattr(mg, attr))
                 self.add_variable(f"{mode}_{attr}", causality=PAR, unit=unit, vmin=0.0, vmax=100.0,
                                   description=f"{text} of the {mode} mode")
+        # added later: registered last, so the first value references stay
+        for name, text in (("current_dot_x", "north"), ("current_dot_y", "east"), ("current_dot_z", "down")):
+            setattr(self, name, 0.0)
+            self.add_variable(name, causality=IN, unit="m/s2", vmin=-10.0, vmax=10.0,
+                              description=f"rate of the measured water velocity, {text}, NED "
+                                          "(a wave's orbital acceleration; 0 if unknown)")
 
     def _gains(self):
         g = replace(DEFAULT_GAINS, u_design=self.u_design, e_max=self.e_max, e_int=self.e_int)
@@ -179,5 +185,6 @@ class SmcController(CheckedSlave):
             while log.events:
                 self.log(f"t = {t:.1f} s: {log.events.pop(0)}", Fmi2Status.warning)
         self._ref_point = tuple(float(v) for v in ref.point)
-        cmd, s = self._ctrl.update(y, ref, h, current)
+        cmd, s = self._ctrl.update(y, ref, h, current,
+                                   (self.current_dot_x, self.current_dot_y, self.current_dot_z))
         self._cmd, self._s = cmd, s

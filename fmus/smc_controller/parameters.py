@@ -65,6 +65,11 @@ class SmcGains:
     T_prop_closed: float = 0.3            # [s]
     fin_max: float = math.radians(30.0)   # paper sec. 5
     n_max: float = 20.0                   # paper sec. 5 [rps]
+    # Fin commands are kept within fin_stall + stall_margin of the fin's local
+    # flow angle (None: only +-fin_max).  Beyond the stall a deeper deflection
+    # adds no lift, but a fin driven to 30 deg takes the servo's slew time to
+    # come back through the useless range when the turn must be reversed
+    stall_margin: float = math.radians(3.0)            # [rad]
 
     def mode(self, name):
         """The ModeGains of mode ``name``."""

@@ -253,7 +253,31 @@ class SlidingModeController:
             result[mode.name] = (np.array(e), np.array(de), tracked, np.array(coef))
         return result
 
-    def update(self, y, ref, h, current=(0.0, 0.0, 0.0)):
+    def fin_limits(self, y, current):
+        """Command bounds of the rudder and of each stern plane [rad]: +-fin_max, narrowed to
+        the deflections within fin_stall + stall_margin of the fin's local flow angle.
+
+        The flow angles are the model's (see ``auvdock_plant.hydrodynamics``):
+        rudder alpha_e = delta_r - atan2(v + r x_fin, u), stern plane
+        alpha_e = delta_s + atan2(w - q x_fin, u), through the water, with the
+        roll-rate terms of the individual fins left out.
+        """
+        g, p = self.gains, self.model.p
+        fmax = g.fin_max
+        if g.stall_margin is None:
+            return (-fmax, fmax), (-fmax, fmax)
+        y = np.asarray(y, float)
+        u, v, w = np.asarray(y[0:3]) - rotation_zyx(y[9], y[10], y[11]).T @ np.asarray(current, float)
+        q, r = y[4], y[5]
+        u = max(u, 0.1)
+        reach = p.fin_stall + g.stall_margin
+
+        def bounds(centre):
+            lo, hi = max(-fmax, centre - reach), min(fmax, centre + reach)
+            return (lo, hi) if lo < hi else (-fmax, fmax)
+        return (bounds(math.atan2(v + r * p.x_fin, u)), bounds(-math.atan2(w - q * p.x_fin, u)))
+
+    def update(self, y, ref, h, current=(0.0, 0.0, 0.0), current_rate=(0.0, 0.0, 0.0)):
         """One control step from the measured state y at t_k; returns (commands, s).
 
         commands = [n_cmd, delta_r_cmd, delta_sp_cmd, delta_ss_cmd] (rps, rad),
@@ -261,10 +285,12 @@ class SlidingModeController:
         t_{k+1} (one step of delay, the Jacobi coupling); the actuator estimate
         is advanced on that assumption.  ``current`` is the measured ocean
         current [m/s, NED] (e.g. from a DVL); the model's hydrodynamics use the
-        velocity relative to it.
+        velocity relative to it.  ``current_rate`` is its rate [m/s^2, NED]:
+        in a wave the water accelerates, and the model's added-mass and
+        Froude-Krylov forces carry the vehicle with it.
         """
         y = np.asarray(y, dtype=float)
-        c = np.asarray(current, dtype=float)
+        c = np.r_[np.asarray(current, dtype=float), np.asarray(current_rate, dtype=float)]
         g, p = self.gains, self.model.p
         act = self.actuators
         nu_dot = state_derivative(0.0, np.r_[y, act], np.r_[act, c], self.model)[:6]
@@ -279,7 +305,7 @@ class SlidingModeController:
         s_dot_free = {m: float(S[m] @ err[m][1] + nu_row[m] @ nu_dot) for m in err}
 
         # the propeller and the fins see the water: surge relative to the current
-        u = y[0] - (rotation_zyx(y[9], y[10], y[11]).T @ c)[0]
+        u = y[0] - (rotation_zyx(y[9], y[10], y[11]).T @ c[:3])[0]
         # fin modes: one 3x3 solve in [delta_s, delta_r, delta_rol]
         names = ("dive", "steer", "roll")
         B_fin = self._B_fin * max(u, 0.5 * g.u_design) ** 2
@@ -305,14 +331,14 @@ class SlidingModeController:
         n_cmd = act[0] + lead * (n_req - act[0])
 
         # limits: the stern-plane sum (depth) has priority over the difference (roll)
-        fmax = g.fin_max
-        clipped = {"surge": abs(n_cmd) > g.n_max, "dive": abs(ds) > 2 * fmax,
-                   "steer": abs(dr) > fmax}
-        ds = min(max(ds, -2 * fmax), 2 * fmax)
-        room = 2 * fmax - abs(ds)
+        (lo_r, hi_r), (lo_s, hi_s) = self.fin_limits(y, c[:3])
+        clipped = {"surge": abs(n_cmd) > g.n_max, "dive": not 2 * lo_s <= ds <= 2 * hi_s,
+                   "steer": not lo_r <= dr <= hi_r}
+        ds = min(max(ds, 2 * lo_s), 2 * hi_s)
+        room = 2 * min(0.5 * ds - lo_s, hi_s - 0.5 * ds)
         clipped["roll"] = abs(drol) > room
         drol = min(max(drol, -room), room)
-        cmd = np.array([min(max(n_cmd, -g.n_max), g.n_max), min(max(dr, -fmax), fmax),
+        cmd = np.array([min(max(n_cmd, -g.n_max), g.n_max), min(max(dr, lo_r), hi_r),
                         0.5 * (ds + drol), 0.5 * (ds - drol)])
 
         # conditional integration (anti-windup): integrate only near the
