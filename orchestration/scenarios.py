@@ -50,13 +50,14 @@ _STATE_GROUPS = (("LinearVelocity", "body_velocity", ("u", "v", "w")),
                  ("AngularDisplacement", "euler_angles", ("phi", "theta", "psi")))
 _COMMANDS = ("Generic", "actuator_commands", ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"))
 _CURRENT = ("LinearVelocity", "current_ned", ("current_x", "current_y", "current_z"))
+_CURRENT_RATE = ("LinearAcceleration", "current_rate_ned", ("current_dot_x", "current_dot_y", "current_dot_z"))
 _LAUNCHER = (("LinearDisplacement", "docking_point", ("launcher_X", "launcher_Y", "launcher_Z")),
              ("LinearVelocity", "docking_point_velocity", ("launcher_vx", "launcher_vy", "launcher_vz")),
              ("Generic", "docking_axis", ("launcher_psi",)))
 OSP_GROUPS = {
-    "AuvPlant": _STATE_GROUPS + (_COMMANDS, _CURRENT),
+    "AuvPlant": _STATE_GROUPS + (_COMMANDS, _CURRENT, _CURRENT_RATE),
     "SmcController": _STATE_GROUPS + (_COMMANDS, _CURRENT) + _LAUNCHER,
-    "Launcher": _LAUNCHER + (_CURRENT,) + _STATE_GROUPS,
+    "Launcher": _LAUNCHER + (_CURRENT,) + _STATE_GROUPS + (_CURRENT_RATE,),
 }
 
 
@@ -156,14 +157,15 @@ def _steady_flight_attitude(u, ground_velocity, current):
 def _docking_start(current, u0=2.0):
     """Plant start overrides for the docking run: on the axis, in steady flight.
 
-    The vehicle arrives as homing leaves it: holding the drifting, heaving
-    docking axis (ground velocity along the axis plus the cage's drift and
-    heave rate at t0), in trim through the water.
+    The vehicle arrives as the run-in of a homing leaves it: holding the
+    drifting docking axis at the heave's mean depth (ground velocity along the
+    axis plus the cage's drift), in trim through the water.  It does not
+    follow the heave: the guidance aims at the heave where the nose will meet
+    the cage (GuidanceParams.heave_intercept), so a start tailored to the
+    heave's phase at t0 would only mislead it.
     """
-    from auvdock_launcher.motion import LauncherMotion, docking_velocity
     from auvdock_plant.trim import trim_at_speed
-    vz0 = docking_velocity(LauncherMotion(), 0.0)[2]     # the launcher FMU's default heave
-    psi, dtheta = _steady_flight_attitude(u0, (u0, current, vz0), (0.0, -current, -current))
+    psi, dtheta = _steady_flight_attitude(u0, (u0, current, 0.0), (0.0, -current, -current))
     return {"plant.psi_0": psi, "plant.theta_0": float(trim_at_speed(u0).theta) + dtheta}
 
 

@@ -90,3 +90,26 @@ def test_homing_plan_is_made_over_steps_while_the_vehicle_holds_its_course():
     ahead = lead - f.points[0]
     assert np.linalg.norm(ahead) == pytest.approx(g.p.plan_lead * g.p.u_home, rel=1e-6)
     assert math.atan2(ahead[1], ahead[0]) == pytest.approx(math.remainder(psi, 2 * math.pi))
+
+
+@pytest.mark.parametrize("phase_deg", [0.0, 90.0, 200.0])
+def test_stage2_aims_at_the_heave_where_the_nose_will_meet_it(phase_deg):
+    """Stage 2 follows the heave at the time to go (heave_intercept), not the heave now.
+
+    The vehicle flies the axis at 2 m/s through still water, 6 m behind a heaving,
+    non-drifting docking point: the depth it is given is the docking point's depth when the
+    nose gets there, (6 - nose_offset) / 2 s on, from the known period's prediction.
+    """
+    p = GuidanceParams(heave_period=7.0)
+    g = DockingGuidance(p, Phase.STAGE2)
+    lm = LauncherMotion(X0=6.0, Z0=10.0, heave_amplitude=0.4, heave_period=7.0,
+                        heave_phase=math.radians(phase_deg))
+    y = np.r_[2.0, np.zeros(5), 0.0, 0.0, 10.0, np.zeros(3)]
+    for t in (0.0, 0.1):                 # the heave's mean takes two samples
+        L = LauncherState(docking_point(lm, t), docking_velocity(lm, t), 0.0)
+        ref = g.reference(y, L, 0.1)
+    t_go = (6.0 - p.nose_offset) / 2.0
+    assert ref.point[2] == pytest.approx(docking_point(lm, 0.1 + t_go)[2], abs=1e-9)
+    assert ref.point[1] == pytest.approx(0.0, abs=1e-12)
+    # the depth to aim at is a point, not a moving target: no heave rate is fed forward
+    assert ref.velocity[2] == 0.0 and ref.acceleration[2] == 0.0

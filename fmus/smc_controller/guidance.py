@@ -114,6 +114,9 @@ class GuidanceParams:
     # known heave period [s] (paper 5.2); the amplitude is not needed: the
     # heave's mean and phase come from the launcher's vz (see _observe)
     heave_period: float = 7.0
+    # follow the heave where the docking point will be when the nose reaches
+    # it (time to go = distance / closing speed), instead of where it is now
+    heave_intercept: bool = True
     nose_offset: float = 0.665     # nose ahead of the CB [m] (REMUS length / 2)
     capture_radius: float = 0.10   # docked: nose within this of the axis [m]
     align_tol: float = math.radians(10.0)   # docked: approach direction off the axis [rad]
@@ -336,6 +339,7 @@ class DockingGuidance:
         self._heave_known = False
         self._vz_prev = None
         self._z_mean = None
+        self._t_go = 0.0
 
     # -- launcher prediction -------------------------------------------------
     def _observe(self, launcher, h):
@@ -499,8 +503,9 @@ class DockingGuidance:
         self._plan_stage1(position, velocity, launcher, hold)
 
     def _axis_offset(self, pos, launcher, u_ref):
-        """Distance of the CB from the docking axis moved back by the nose's offset [m]."""
-        rel = pos + self._nose_shift(launcher, u_ref, self._current)[0] - launcher.position
+        """Distance of the CB from the line it flies on the docking axis: the axis moved back
+        by the nose's offset, at the heave it aims at [m]."""
+        rel = pos - np.asarray(self._axis_reference(launcher, u_ref).point)
         axis = launcher.axis
         return float(np.linalg.norm(rel - (rel @ axis) * axis))
 
@@ -533,10 +538,13 @@ class DockingGuidance:
         the mean axis plus this offset.
         """
         w = 2 * math.pi / self.p.heave_period
+        ez = np.array([0.0, 0.0, 1.0])
+        if self.p.heave_intercept:
+            z = np.zeros(3)
+            return self._heave(launcher, self._t_go)[0] * ez, z, z, z
         zc, vz = self._heave(launcher, 0.0)
         s, s1, s2 = self._nose_shift(launcher, u, self._current)
         s0 = self._nose_shift(launcher, u, self._current, heave=False)[0]
-        ez = np.array([0.0, 0.0, 1.0])
         return zc * ez - (s - s0), vz * ez - s1, -w**2 * zc * ez - s2, -w**2 * vz * ez
 
     def _axis_reference(self, launcher, u_ref):
@@ -570,6 +578,9 @@ class DockingGuidance:
         direction = vel / max(speed, 1e-6)
         phase = self.log.phase
         self._current = np.asarray(current, float)
+        axis = launcher.axis
+        closing = max(float((vel - launcher.velocity) @ axis), 0.5)
+        self._t_go = max(float((launcher.position - pos) @ axis) - self.p.nose_offset, 0.0) / closing
         if not self._heave_known:
             # the heave's mean needs two samples of the launcher; hold the
             # present motion for this one step rather than plan on a guess
