@@ -31,9 +31,12 @@ _GUIDANCE = (("u_home", "m/s", 0.8, 2.6, "homing speed"), ("u_dock", "m/s", 0.8,
              ("stage1_rho", "m", 1.0, 100.0, "minimum radius of curvature of the stage-1 path"),
              ("stage2_offset", "m", 0.5, 50.0, "stage 2 (the docking axis tracked) starts this far "
                                                "in front of the docking point (paper: 5 m)"),
-             ("capture_radius", "m", 0.01, 2.0, "docked: nose within this of the docking axis"),
-             ("align_tol", "rad", 0.01, 1.0, "docked: approach direction within this of the axis"),
-             ("pitch_tol", "rad", 0.01, 1.0, "docked: hull pitch within this"))
+             ("capture_radius", "m", 0.01, 5.0, "docked (belief): the nose entered the funnel's mouth "
+                                               "within this of the axis (the mouth radius)"),
+             ("funnel_length", "m", 0.0, 20.0, "the funnel's mouth plane is this far in front of "
+                                               "the docking point"),
+             ("align_tol", "rad", 0.01, 1.5, "docked (belief): hull x axis within this of the "
+                                             "docking axis at the docking plane (the cone's half-angle)"))
 
 
 class SmcController(CheckedSlave):

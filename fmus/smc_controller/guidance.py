@@ -33,10 +33,13 @@ Phases (the ``phase`` output of the controller FMU)::
   (homing and go-around paths ``plan_lead`` seconds ahead, joined by the
   line), and takes over when it is ready.  A plan with no feasible cubic
   flies the Dubins path instead, counted and logged.
-* Docked: the nose reaches the docking point's plane within ``capture_radius``
-  of the axis, with the approach direction (velocity relative to the cage) and
-  the pitch within ``align_tol`` and ``pitch_tol`` of the axis; a nose that arrives outside these
-  is a failed docking and starts a retry.
+* Docked: the vehicle's belief, from its own measurements and the funnel it
+  docks into (a passive cone, ``funnel_length`` long, in front of the docking
+  point): the nose crossed the funnel's mouth plane within ``capture_radius``
+  (the mouth radius) of the axis, and the hull meets the docking plane within
+  ``align_tol`` (the cone's half-angle) of the axis.  A nose that arrives
+  outside these is a failed docking and starts a retry.  Ground truth is the
+  station's judgement (the Launcher FMU), not this.
 """
 from dataclasses import dataclass, field, replace
 from enum import IntEnum
@@ -118,12 +121,14 @@ class GuidanceParams:
     # it (time to go = distance / closing speed), instead of where it is now
     heave_intercept: bool = True
     nose_offset: float = 0.665     # nose ahead of the CB [m] (REMUS length / 2)
-    capture_radius: float = 0.10   # docked: nose within this of the axis [m]
-    align_tol: float = math.radians(10.0)   # docked: approach direction off the axis [rad]
-    # docked: hull pitch [rad].  Holding a heaving axis (0.22 m/s) in 0.2 m/s of
-    # vertical current the hull must point up to atan(0.42 / 2.2) = 11 deg off
-    # the horizontal through the water, plus its angle of attack
-    pitch_tol: float = math.radians(15.0)
+    # the funnel the vehicle docks into, as its operator enters it (the
+    # station's defaults, fmus/launcher/capture.py): docked when the nose
+    # entered the mouth within capture_radius of the axis, funnel_length in
+    # front of the docking point, and the hull meets the docking plane within
+    # align_tol of the axis
+    capture_radius: float = 0.5    # funnel mouth radius [m]
+    funnel_length: float = 1.0     # mouth plane to docking plane [m]
+    align_tol: float = math.atan((0.5 - 0.125) / 1.0)   # cone half-angle [rad]
 
 
 @dataclass
@@ -315,8 +320,8 @@ class GuidanceLog:
     replans: list = field(default_factory=list)     # iterations of each stage-1 prediction
     attempts: int = 0
     judgement_failures: int = 0
-    lateral_offset_at_docking: float = math.nan
-    approach_error_at_docking: float = math.nan
+    lateral_offset_at_mouth: float = math.nan      # nose off the axis at the funnel's mouth [m]
+    hull_angle_at_docking: float = math.nan        # hull x axis to the docking axis [rad]
     plans: int = 0                  # paths planned (each a whole Fig. 5 prediction)
     plan_fallbacks: int = 0         # of their iterations, those with no feasible cubic (Dubins flown)
     planning: bool = False          # a plan is being computed, slice by slice
@@ -492,6 +497,7 @@ class DockingGuidance:
 
     def _enter_stage1(self, position, velocity, launcher, hold=None):
         self.log.attempts += 1
+        self.log.lateral_offset_at_mouth = math.nan
         entry = self.predict(launcher, 0.0) - self.p.stage2_offset * launcher.axis
         direction = unit(velocity)
         possible, _ = docking_possible(position, direction, entry, self.p.rho)
@@ -632,19 +638,19 @@ class DockingGuidance:
             return ref
         if self.log.phase == Phase.STAGE2:
             nose = pos + self.p.nose_offset * R[:, 0]
-            if (L - nose) @ axis <= 0.0:
-                rn = nose - L
-                lateral = float(np.linalg.norm(rn - (rn @ axis) * axis))
-                # the approach direction relative to the cage, not the heading: in a
-                # cross current the hull must crab to hold the axis
-                rel_v = vel - vL
-                approach_err = math.acos(min(1.0, max(-1.0, rel_v @ axis / max(np.linalg.norm(rel_v), 1e-9))))
-                self.log.lateral_offset_at_docking = lateral
-                self.log.approach_error_at_docking = approach_err
-                if (lateral <= self.p.capture_radius and approach_err <= self.p.align_tol
-                        and abs(y[10]) <= self.p.pitch_tol):
+            ahead = (L - nose) @ axis
+            rn = nose - L
+            lateral = float(np.linalg.norm(rn - (rn @ axis) * axis))
+            if ahead <= self.p.funnel_length and math.isnan(self.log.lateral_offset_at_mouth):
+                self.log.lateral_offset_at_mouth = lateral
+            if ahead <= 0.0:
+                hull = math.acos(min(1.0, max(-1.0, float(R[:, 0] @ axis))))
+                self.log.hull_angle_at_docking = hull
+                mouth = self.log.lateral_offset_at_mouth
+                if mouth <= self.p.capture_radius and hull <= self.p.align_tol:
                     self.log.phase, self.log.docked = Phase.DOCKED, True
                 else:
                     # past the cage: on along its line while the go-around is planned
+                    self.log.lateral_offset_at_mouth = math.nan
                     self._start_retry(pos, direction, launcher)
         return ref
