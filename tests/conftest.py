@@ -34,6 +34,17 @@ def plant_instance(built):
     inst.close()
 
 
+# the recorded run plans with a small work budget per step, so that a plan spans steps
+# (the state tests save the controller mid-plan)
+RECORDING_OVERRIDES = {"slice_work": 2}
+
+
+def recording_controller_parameters(built):
+    """The controller's parameters in the recorded run: the docking SSP's, plus RECORDING_OVERRIDES."""
+    from auvdock.ssp import read_ssp
+    return {**read_ssp(built["docking"]).component("controller").parameters, **RECORDING_OVERRIDES}
+
+
 @pytest.fixture(scope="session")
 def controller_recording(built):
     """A 10 s fmpy docking run at 0.2 m/s, as the controller saw it.
@@ -45,7 +56,8 @@ def controller_recording(built):
     from auvdock.master import SimulationSettings, simulate
     from auvdock.ssp import read_ssp
     system = read_ssp(built["docking"])
-    res = simulate(system, SimulationSettings(stop_time=10.0))
+    res = simulate(system, SimulationSettings(
+        stop_time=10.0, parameters={f"controller.{k}": v for k, v in RECORDING_OVERRIDES.items()}))
     feeds = {c.end_connector: f"{c.start_element}.{c.start_connector}"
              for c in system.connections if c.end_element == "controller"}
     n = len(res) - 1

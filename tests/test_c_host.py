@@ -13,7 +13,7 @@ import pytest
 from fmpy import extract, read_model_description
 
 from auvdock.host_env import python_host_env
-from auvdock.ssp import read_ssp
+from conftest import recording_controller_parameters
 
 HOST_C = Path(__file__).parent / "c_host" / "fmi2_host.c"
 
@@ -37,7 +37,7 @@ def test_c_host_reproduces_the_fmpy_run(host, built, controller_recording, tmp_p
     int_out = [v.name for v in md.modelVariables if v.causality == "output" and v.type == "Integer"]
     lines = [f"binary {unzip / 'binaries' / 'linux64' / (md.coSimulation.modelIdentifier + '.so')}",
              f"guid {md.guid}", f"resources {(unzip / 'resources').as_uri()}", "instance controller"]
-    for name, value in read_ssp(built["docking"]).component("controller").parameters.items():
+    for name, value in recording_controller_parameters(built).items():
         kind = "integer" if var[name].type == "Integer" else "real"
         lines.append(f"{kind} {var[name].valueReference} {(int(value) if kind == 'integer' else float(value))!r}")
     lines.append(f"inputs {len(in_names)} " + " ".join(str(var[n].valueReference) for n in in_names))

@@ -6,14 +6,13 @@ holds a planned stage-1 path and the guidance phase, and the replay crosses stag
 import numpy as np
 import pytest
 
-from conftest import started, stepped
+from conftest import recording_controller_parameters, started, stepped
 
 H = 0.1
 
 
 def controller_params(built):
-    from auvdock.ssp import read_ssp
-    return read_ssp(built["docking"]).component("controller").parameters
+    return recording_controller_parameters(built)
 
 
 @pytest.fixture
@@ -129,3 +128,40 @@ def test_plant_state_holds_the_integrator_and_the_actuators(built):
     plant.close()
     np.testing.assert_array_equal(first, again)
     assert 1.0 < first[0, 4] < 18.0               # the saved propeller was mid-lag
+
+
+class _Payload:
+    """A pickle that would create a file when unpickled (what a foreign state could do)."""
+
+    def __init__(self, path):
+        self.path = path
+
+    def __reduce__(self):
+        return (open, (str(self.path), "w"))
+
+
+@pytest.mark.parametrize("fmu", ["AuvPlant", "SmcController", "Launcher"])
+def test_foreign_state_bytes_are_refused_without_running_them(built, tmp_path, fmu):
+    """A pickle, random bytes and a state of the wrong format version are refused: nothing runs,
+    the state is kept, the next step is Discarded with a message, and a real state is
+    still taken afterwards."""
+    import pickle
+    import struct
+    from auvdock.fmu_instance import FMICallException
+    from auvdock_fmu_base.state_codec import MAGIC, VERSION
+    marker = tmp_path / "ran"
+    inst = started(built[fmu], "x", {"Z_0": 10.0, "u_0": 1.0} if fmu == "AuvPlant" else None)
+    try:
+        good = inst.fmu.serializeFMUstate(inst.fmu.getFMUstate())
+        assert good[:8] == MAGIC
+        wrong_version = bytes(good[:8]) + struct.pack("<H", VERSION + 1) + bytes(good[10:])
+        for blob in (pickle.dumps(_Payload(marker)), bytes(range(256)) * 4, wrong_version):
+            inst.fmu.setFMUstate(inst.fmu.deSerializeFMUstate(blob))
+            with pytest.raises(FMICallException) as err:
+                inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
+            assert err.value.status in (2, 3)          # fmi2Discard or fmi2Error, never Fatal
+            assert not marker.exists()
+        inst.fmu.setFMUstate(inst.fmu.deSerializeFMUstate(good))
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
+    finally:
+        inst.close()

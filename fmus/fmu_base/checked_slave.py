@@ -16,18 +16,21 @@ it can report is fmi2Discard from fmi2DoStep.  So this class
 * writes units, min/max and the true ModelStructure into modelDescription.xml;
 * saves and restores the whole instance state (fmi2Get/SetFMUstate and its
   serialisation): every attribute of the instance but pythonfmu's plumbing,
-  pickled, so the integrator, actuators, guidance phase and planned path
-  come back exactly.
+  in an explicit, versioned format of JSON and raw arrays
+  (:mod:`auvdock_fmu_base.state_codec`), so the integrator, actuators,
+  guidance phase and planned path come back exactly, and foreign bytes are
+  refused without running anything.
 
 Subclasses declare variables with :meth:`add_variable` and implement
 :meth:`initialize` (at exitInitializationMode) and :meth:`advance`.
 """
 import math
-import pickle
 from xml.etree.ElementTree import SubElement
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
+
+from .state_codec import StateFormatError, decode_state, encode_state
 
 __all__ = ["CheckedSlave", "StepRejected", "UNITS"]
 
@@ -57,6 +60,10 @@ TERMINATED = "terminated"
 _NOT_STATE = frozenset(("vars", "log_queue", "_meta", "instance_name", "resources", "visible",
                         "guid", "author", "license", "version", "copyright", "modelName",
                         "description", "default_experiment"))
+
+
+# the modules whose classes and functions a saved state may name: the FMUs' own
+_STATE_MODULES = ("auvdock_",)
 
 
 class StepRejected(Exception):
@@ -284,14 +291,15 @@ class CheckedSlave(Fmi2Slave):
     # ------------------------------------------------------------------ modelDescription
     # -- FMU state ---------------------------------------------------------------
     def _get_fmu_state(self):
-        return pickle.dumps({k: v for k, v in self.__dict__.items() if k not in _NOT_STATE},
-                            protocol=pickle.HIGHEST_PROTOCOL)
+        return encode_state({k: v for k, v in self.__dict__.items() if k not in _NOT_STATE},
+                            _STATE_MODULES)
 
     def _set_fmu_state(self, state):
         try:
-            restored = pickle.loads(bytes(state))
-        except Exception as exc:   # a foreign or corrupt byte string: refuse it, keep the state
-            self._reject(f"fmi2SetFMUstate: not a state of this FMU ({type(exc).__name__}: {exc})")
+            restored = decode_state(state, _STATE_MODULES)
+        except (StateFormatError, ValueError, TypeError, KeyError) as exc:
+            # a foreign or corrupt byte string: refuse it, keep the state
+            self._reject(f"fmi2SetFMUstate: not a state of this FMU ({exc})")
             return
         self.__dict__.update(restored)
 

@@ -8,7 +8,7 @@ iterations.  So this module drives SLSQP's reverse-communication core itself,
 the loop of ``scipy.optimize._slsqp_py._minimize_slsqp`` (scipy >= 1.16): the
 core returns whenever it needs the objective, the constraints or their
 derivatives, and its whole state is a dict and a few arrays.  Between two
-calls the solve can be left, kept (and pickled, with the FMU state), and
+calls the solve can be left, kept (saved with the FMU state), and
 resumed.  The iterates are those of ``scipy.optimize.minimize(method="SLSQP")``
 bit for bit (tested), whatever the slicing.
 
