@@ -34,7 +34,7 @@ def _cmd_run(args):
     from .exceptions import CosimError, SspError
     from .scenarios import SCENARIOS, build_all
     from .master import SimulationSettings, simulate
-    from .ssp import read_ssp
+    from .ssp import apply_overrides, read_ssp
     sc = SCENARIOS[args.scenario]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -55,9 +55,7 @@ def _cmd_run(args):
     print(f"running {sc.name}: {sc.description}", file=sys.stderr)
     try:
         system = read_ssp(ssp)
-        for key, value in settings.parameters.items():   # so metrics see the overrides too
-            cname, _, var = key.partition(".")
-            system.component(cname).parameters[var] = value
+        apply_overrides(system, settings.parameters)     # so metrics see the overrides too
         if args.engine == "libcosim":
             from .libcosim_runner import simulate_libcosim
             res = simulate_libcosim(ssp, settings)

@@ -14,6 +14,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .exceptions import CosimError, WiringError
+from .ssp import split_qualified
 from .master import step_count
 from .osp import read_osp_simulators
 from .results import CsvRecorder
@@ -96,9 +97,9 @@ def simulate_libcosim(path, settings):
         outputs = [v for v in md.modelVariables if v.causality == "output"]
         comps[name] = (execution.slave_index_from_instance_name(name), variables, outputs)
     for key, value in settings.parameters.items():
-        cname, _, var = key.partition(".")
-        if cname not in comps or var not in comps[cname][1]:
-            raise WiringError(f"parameter override {key!r}: no such instance.variable")
+        cname, var = split_qualified(key, comps)
+        if var not in comps[cname][1]:
+            raise WiringError(f"parameter override {key!r}: {cname} has no variable {var!r}")
         index, variables, _ = comps[cname]
         if not _set_initial(execution, index, variables[var], value):
             raise CosimError(cname, "initial value", t0, variable=var)

@@ -27,6 +27,7 @@ import numpy as np
 from .exceptions import CosimError, WiringError
 from .fmu_instance import FmuInstance
 from .results import CsvRecorder
+from .ssp import split_qualified
 
 __all__ = ["SimulationSettings", "simulate", "step_count"]
 
@@ -121,10 +122,7 @@ def _wiring(system, instances):
 def _bindings(system, settings):
     values = {c.name: dict(c.parameters) for c in system.components}
     for key, value in settings.parameters.items():
-        cname, _, var = key.partition(".")
-        if cname not in values or not var:
-            raise WiringError(f"parameter override {key!r}: expected 'instance.variable' "
-                              f"with instance in {sorted(values)}")
+        cname, var = split_qualified(key, values)
         values[cname][var] = value
     return values
 
@@ -177,7 +175,7 @@ def simulate(system, settings=None):
         recorder = CsvRecorder(columns, settings.output)
         watch = None
         if settings.stop_when:
-            wname, _, wvar = settings.stop_when.partition(".")
+            wname, wvar = split_qualified(settings.stop_when, instances, "stop_when")
             if (wname, wvar) not in index:
                 raise WiringError(f"stop_when {settings.stop_when!r}: no such output")
             watch, deadline = (wname, index[(wname, wvar)]), math.inf

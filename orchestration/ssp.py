@@ -16,7 +16,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from .exceptions import SspError
+from .exceptions import SspError, WiringError
 
 __all__ = ["Component", "Connection", "System", "read_ssp", "write_ssp", "unpack_ssp",
            "connect_by_name"]
@@ -68,6 +68,31 @@ class System:
     def fmu_path(self, component):
         """Absolute path of a component's FMU."""
         return Path(self.root) / component.source
+
+
+def split_qualified(key, instances, what="parameter override"):
+    """``"instance.variable"`` -> (instance, variable); an error names the key and the instances.
+
+    Parameters
+    ----------
+    key : str
+    instances : collection of str     the instance names it may address
+    what : str                        what the key is, for the message
+    """
+    instance, dot, variable = str(key).partition(".")
+    if not dot or not variable or instance not in instances:
+        raise WiringError(f"{what} {key!r}: expected 'instance.variable' with instance in "
+                          f"{sorted(instances)}")
+    return instance, variable
+
+
+def apply_overrides(system, overrides):
+    """Set {"instance.variable": value} as parameters of the system's components (in place)."""
+    names = [c.name for c in system.components]
+    for key, value in overrides.items():
+        cname, var = split_qualified(key, names)
+        system.component(cname).parameters[var] = value
+    return system
 
 
 def connect_by_name(source, target):
@@ -178,9 +203,7 @@ def read_ssp(path):
         system.components.append(Component(name, source, connectors,
                                            _bindings(comp, root, f"component {name!r}")))
     # system-level bindings address variables as "component.variable"
-    for key, value in _bindings(sys_node, root, "system").items():
-        cname, _, var = key.partition(".")
-        system.component(cname).parameters[var] = value
+    apply_overrides(system, _bindings(sys_node, root, "system"))
     names = {c.name for c in system.components}
     for con in sys_node.iterfind("ssd:Connections/ssd:Connection", NS):
         c = Connection(con.get("startElement"), con.get("startConnector"),
