@@ -11,6 +11,7 @@ from auvdock.exceptions import CosimError
 from auvdock.master import SimulationSettings, simulate
 from auvdock.metrics import lane_change_metrics, total_variation
 from auvdock.ssp import read_ssp
+from auvdock_fmu_base.signals import RIGID_BODY_STATES
 from auvdock_smc.parameters import DEFAULT_GAINS
 
 REFS = {"u": 2.0, "Y": 2.0, "Z": 12.0}
@@ -35,7 +36,7 @@ def test_controller_fmu_validates_and_wires_by_name(built):
     assert validate_fmu(str(built["SmcController"])) == []
     md = read_model_description(str(built["SmcController"]))
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
-    assert {"u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi"} <= inputs
+    assert set(RIGID_BODY_STATES) <= inputs
     # commands come from the last step's inputs: no direct feed-through, no algebraic loop
     assert all(o.dependencies == [] for o in md.outputs)
     system = read_ssp(built["lane-change"])

@@ -12,9 +12,10 @@ from fmpy.validation import validate_fmu
 from auvdock.master import SimulationSettings, simulate
 from auvdock.metrics import steady_turn
 from auvdock.ssp import read_ssp
+from auvdock_fmu_base.signals import RIGID_BODY_STATES
 from auvdock_plant.trim import trim_straight_level
 
-STATES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi")
+STATES = RIGID_BODY_STATES
 
 
 def run_plant(built, stop_time, sub_step=None, **params):

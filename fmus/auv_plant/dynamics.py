@@ -28,6 +28,8 @@ import math
 
 import numpy as np
 
+from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
+
 from .actuators import actuator_rates
 from .hydrodynamics import (body_lift, fin_forces, linear_damping_at_rest,
                             propeller_forces, quadratic_drag)
@@ -39,8 +41,7 @@ from .rigid_body import (added_mass_matrix, coriolis_forces, restoring_forces,
 __all__ = ["STATE_NAMES", "INPUT_NAMES", "PlantModel", "KinematicSingularity",
            "generalized_forces", "state_derivative", "inputs_after"]
 
-STATE_NAMES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi",
-               "n", "delta_r", "delta_sp", "delta_ss")
+STATE_NAMES = RIGID_BODY_STATES + ACTUATOR_STATES
 INPUT_NAMES = ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd",
                "current_x", "current_y", "current_z",
                "current_dot_x", "current_dot_y", "current_dot_z")

@@ -7,14 +7,14 @@ from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
-from auvdock_plant.dynamics import STATE_NAMES
+from auvdock_fmu_base.signals import RIGID_BODY_STATES, phase_legend
 from auvdock_smc.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
 from auvdock_smc.parameters import DEFAULT_GAINS, ModeGains
 from auvdock_smc.resumable_slsqp import SLICEABLE
 from auvdock_smc.sliding_mode import LineReference, SlidingModeController
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
-MEASURED = STATE_NAMES[:12]
+MEASURED = RIGID_BODY_STATES
 _UNITS = dict(u="m/s", v="m/s", w="m/s", p="rad/s", q="rad/s", r="rad/s", X="m", Y="m", Z="m",
               phi="rad", theta="rad", psi="rad")
 _COMMANDS = (("n_cmd", "1/s", "propeller speed command [rps]"),
@@ -80,7 +80,7 @@ class SmcController(CheckedSlave):
         self._phase, self._docked, self._path_error = 0, False, 0.0
         self._ref_point = (0.0, 0.0, 0.0)
         self.add_variable("phase", "Integer", causality=OUT, getter=lambda: self._phase,
-                          description="0 setpoint, 1 homing, 2 docking stage 1, 3 stage 2, 4 docked, 5 retry")
+                          description=phase_legend())
         self.add_variable("docked", "Boolean", causality=OUT, getter=lambda: self._docked,
                           description="nose in the cage within the capture tolerances")
         self.add_variable("path_error", causality=OUT, unit="m", getter=lambda: self._path_error,

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import place_poles
 
+from auvdock_fmu_base.signals import RIGID_BODY_STATES
+
 __all__ = ["MODES", "ModeSpec", "SurfaceDesign", "linearize", "regular_form",
            "sliding_surface", "mode_model", "with_integral"]
 
@@ -45,7 +47,7 @@ MODES = (
     ModeSpec("roll", ("p", "phi"), "p", "delta_rol", "phi"),
 )
 
-RIGID_STATES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi")
+RIGID_STATES = RIGID_BODY_STATES
 CONTROL_INPUTS = ("n", "delta_s", "delta_r", "delta_rol")
 
 

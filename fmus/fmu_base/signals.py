@@ -1,0 +1,38 @@
+# signals.py - the names of the signals the auvdock FMUs exchange (one source for all of them)
+"""Variable names shared across the FMUs' interfaces, wired by name in the SSPs.
+
+An input has the name of the output that feeds it (the wiring convention of
+``auvdock.ssp.connect_by_name``), so these lists are the interface contract:
+the plant writes them, the controller and the launcher read them.
+"""
+
+from enum import IntEnum
+
+__all__ = ["RIGID_BODY_STATES", "ACTUATOR_STATES", "Phase", "phase_legend"]
+
+# body velocities [m/s, rad/s], NED position [m], ZYX Euler angles [rad]
+RIGID_BODY_STATES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi")
+# propeller [rps] and fins [rad], as the plant's actuators are
+ACTUATOR_STATES = ("n", "delta_r", "delta_sp", "delta_ss")
+
+
+class Phase(IntEnum):
+    """The guidance phase, the controller's ``phase`` output (Integer)."""
+
+    SETPOINT = 0
+    HOMING = 1
+    STAGE1 = 2       # docking stage 1: the predicted path to the stage-2 entry
+    STAGE2 = 3       # docking stage 2: the moving docking axis in real time
+    DOCKED = 4
+    RETRY = 5        # a go-around after a failed judgement or a missed cage
+    RUN_IN = 6       # on the docking axis after a homing or a go-around, to homing_offset
+
+
+_LEGEND = {Phase.SETPOINT: "setpoint", Phase.HOMING: "homing", Phase.STAGE1: "docking stage 1",
+           Phase.STAGE2: "docking stage 2", Phase.DOCKED: "docked", Phase.RETRY: "retry",
+           Phase.RUN_IN: "run-in on the axis"}
+
+
+def phase_legend():
+    """'0 setpoint, 1 homing, ...': the codes as the FMU and the README describe them."""
+    return ", ".join(f"{int(p)} {_LEGEND[p]}" for p in Phase)
