@@ -21,9 +21,10 @@ import tempfile
 
 import numpy as np
 
+from auvdock_fmu_base.vehicle import NOSE_OFFSET
 from baseline import BASELINE_REF, build_revision, exit_now, run_json
 
-NOSE = 0.665        # nose ahead of the CB [m], as the guidance and metrics take it
+NOSE = NOSE_OFFSET  # nose ahead of the CB [m], as the guidance and the station take it
 
 
 def _nose_offset(res):

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from auvdock.exceptions import CosimError
+from auvdock_fmu_base.vehicle import NOSE_OFFSET
 from conftest import started
 
-NOSE = 0.665
+NOSE = NOSE_OFFSET
 H = 0.1
 OUT = ("captured", "capture_time", "nose_miss", "hull_angle", "closing_speed", "capture_status",
        "capture_attempts")
@@ -58,7 +59,7 @@ def test_inside_the_mouth_is_captured_with_the_exact_miss(built):
     assert out["nose_miss"] == pytest.approx(math.hypot(0.03, 0.02), abs=1e-9)
     assert out["hull_angle"] == pytest.approx(0.0, abs=1e-9)
     assert out["closing_speed"] == pytest.approx(2.0, abs=1e-9)
-    # the nose (0.665 m ahead of the origin) reaches the plane 10 m out at 2 m/s
+    # the nose (NOSE_OFFSET ahead of the origin) reaches the plane 10 m out at 2 m/s
     assert out["capture_time"] == pytest.approx((10.0 - NOSE) / 2.0, abs=1e-9)
 
 

@@ -47,11 +47,14 @@ parameter of the Launcher FMU so that a user enters the station they have:
 * max closing speed 2.5 m/s: the paper docks at 2 m/s through the water; a
   quarter more covers the launcher's relative motion.  Above it the impact is
   taken as a bounce;
-* nose offset 0.665 m: half the 1.33 m hull length ahead of the body origin
-  (the controller's value; Prestero's nose is 0.611 m ahead of the CB).
+* nose offset 0.611 m ahead of the body origin (the CB): Prestero 2001,
+  Tab. 2.4/A.3 (``auvdock_fmu_base.vehicle.NOSE_OFFSET``, the controller's
+  value too).
 """
 from dataclasses import dataclass
 import math
+
+from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
 __all__ = ["StationGeometry", "CaptureJudge", "Status", "vehicle_nose", "PAPER_GRADE_MISS"]
 
@@ -88,7 +91,7 @@ class StationGeometry:
     throat_radius: float = 0.125
     max_hull_angle: float = math.atan((0.5 - 0.125) / 1.0)
     max_closing_speed: float = 2.5
-    nose_offset: float = 0.665
+    nose_offset: float = NOSE_OFFSET
     pass_radius: float = 3.0
 
     def problems(self):
