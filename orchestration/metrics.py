@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 
+from auvdock_fmu_base.signals import Phase
+
 __all__ = ["fit_circle", "steady_turn", "total_variation", "lane_change_metrics", "docking_metrics"]
 
 
@@ -116,12 +118,13 @@ def docking_metrics(res, ctrl="controller", launcher="launcher", after=10.0):
     out["max_path_error_m"] = float(res[f"{ctrl}.path_error"][:k_end + 1].max())
     phase = res[f"{ctrl}.phase"][:k_end + 1].astype(int)
     perr = res[f"{ctrl}.path_error"][:k_end + 1]
-    names = {1: "homing", 2: "stage1", 3: "stage2", 5: "retry"}
+    names = {Phase.HOMING: "homing", Phase.STAGE1: "stage1", Phase.STAGE2: "stage2",
+             Phase.RETRY: "retry", Phase.RUN_IN: "run_in"}
     out["max_path_error_by_phase_m"] = {names[p]: float(perr[phase == p].max())
                                         for p in names if (phase == p).any()}
     entered = np.flatnonzero(np.diff(phase) != 0) + 1
-    out["docking_attempts"] = int(np.sum(phase[entered] == 2) + (phase[0] == 2))
-    out["go_arounds"] = int(np.sum(phase[entered] == 5))
+    out["docking_attempts"] = int(np.sum(phase[entered] == Phase.STAGE1) + (phase[0] == Phase.STAGE1))
+    out["go_arounds"] = int(np.sum(phase[entered] == Phase.RETRY))
     # captured on the first approach flown and the first entry into the funnel
     out["first_attempt_captured"] = bool(out["captured"] and out["docking_attempts"] == 1
                                          and out["capture_attempts"] == 1)

@@ -15,7 +15,7 @@ from fmpy import read_model_description
 
 from .build import build_fmu, package_dir
 from .osp import write_osp_config, write_osp_model_description
-from .ssp import Component, System, connect_by_name, write_ssp
+from .ssp import Component, System, connect_by_name, split_qualified, write_ssp
 
 __all__ = ["FMUS", "SCENARIOS", "CAMPAIGN_SYSTEMS", "build_all", "fmu_connectors"]
 
@@ -171,14 +171,15 @@ def _docking_start(current, u0=2.0):
 
 def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0,
                     start_phase=2, start_xy_psi=None, u_dock=2.2, name="docking",
-                    stop_time=60.0):
+                    stop_time=60.0, heave_period=7.0):
     """Paper 5.2: the AUV 10 m in front of the launcher; current toward -Y and -Z.
 
     "0.2 m/s toward negative Y and Z" is read as the components: current
     (0, -0.2, -0.2) m/s NED (east -0.2, and -0.2 down, i.e. upward flow); the
     launcher drifts against it horizontally at the same speed, (0, +0.2) m/s,
     and heaves 0.25 m at 7 s.  The docking axis points north (the AUV enters
-    moving north).
+    moving north).  The heave period is one value, given to the launcher and,
+    as the paper takes it known, to the controller.
 
     Without ``start_xy_psi`` the vehicle starts on the axis in steady flight
     (:func:`_docking_start`); with it, in level trim at (X, Y, psi).
@@ -190,15 +191,16 @@ def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0
     X, Y, psi = start_xy_psi or (0.0, 0.0, 0.0)
     plant = _plant_at_trim(fmu_paths, u0, X, Y, Z0, psi)
     if start_xy_psi is None:
-        plant.parameters.update({k.split(".", 1)[1]: v for k, v in _docking_start(current, u0).items()})
+        plant.parameters.update({split_qualified(k, ["plant"])[1]: v
+                                 for k, v in _docking_start(current, u0).items()})
     ctrl = Component("controller", "resources/SmcController.fmu",
                      fmu_connectors(fmu_paths["SmcController"]),
                      {"mode": 1, "start_phase": int(start_phase), "u_dock": float(u_dock),
-                      "e_int": 0.0})
+                      "e_int": 0.0, "heave_period": float(heave_period)})
     launcher = Component("launcher", "resources/Launcher.fmu", fmu_connectors(fmu_paths["Launcher"]),
                          {"launcher_X0": float(start_distance), "launcher_Z0": float(Z0),
                           "drift_vy": float(current), "current_east": -float(current),
-                          "current_down": -float(current)})
+                          "current_down": -float(current), "heave_period": float(heave_period)})
     wires = (connect_by_name(plant, ctrl) + connect_by_name(ctrl, plant)
              + connect_by_name(launcher, plant) + connect_by_name(launcher, ctrl)
              + connect_by_name(plant, launcher))

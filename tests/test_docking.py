@@ -16,6 +16,8 @@ from auvdock.master import SimulationSettings, simulate
 from auvdock.metrics import docking_metrics
 from auvdock.scenarios import docking_current
 from auvdock.ssp import read_ssp
+from auvdock_fmu_base.signals import Phase
+from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
 NOSE_TOLERANCE = 0.05      # m, paper 5.2
 
@@ -63,14 +65,24 @@ def test_wired_by_name_across_three_fmus(built):
 @pytest.mark.parametrize("case", ["docking_01", "docking_02"])
 def test_docks_within_5_cm_with_the_stages_in_order(case, runs):
     res, m = runs(case)
-    # 10 m to the cage less the nose's 0.665 m at u_dock = 2.2 m/s is 4.2 s: docked at the
+    # 10 m to the cage less the nose's 0.611 m at u_dock = 2.2 m/s is 4.3 s: docked at the
     # first pass, within a 40 % margin (the runs stop at 20 s, so this bound can fail)
-    assert m["captured"] and m["t_captured_s"] <= 1.4 * (10.0 - 0.665) / 2.2
+    assert m["captured"] and m["t_captured_s"] <= 1.4 * (10.0 - NOSE_OFFSET) / 2.2
     assert m["capture_attempts"] == 1 and m["nose_miss_m"] <= NOSE_TOLERANCE
     assert not m["judge_disagrees"]
     # the controller believes it docked on the same step the station captured it
     # stage 1, stage 2, then captured (the controller's DOCKED may fall on that step or the next)
-    assert phases_until_docked(res) in ([2, 3], [2, 3, 4])
+    S1, S2, D = Phase.STAGE1, Phase.STAGE2, Phase.DOCKED
+    assert phases_until_docked(res) in ([S1, S2], [S1, S2, D])
+
+
+@pytest.mark.parametrize("scenario", ["docking", "homing-docking", "docking-retry"])
+def test_heave_period_is_one_value_for_launcher_and_controller(built, scenario):
+    """The controller takes the heave period as known (paper 5.2): the SSP gives it the
+    launcher's value, not a default that happens to agree."""
+    system = read_ssp(built[scenario])
+    period = {c: system.component(c).parameters.get("heave_period") for c in ("launcher", "controller")}
+    assert period["launcher"] is not None and period["launcher"] == period["controller"]
 
 
 def test_launcher_heaves_and_drifts_in_the_run(runs):
@@ -90,7 +102,8 @@ def test_homing_from_over_100_m_facing_away_then_docking(runs):
     facing = abs(math.remainder(res["plant.psi"][0] - bearing, 2 * math.pi))
     assert np.linalg.norm(target - start) >= 100.0 and facing > math.radians(90)
     assert m["captured"] and m["nose_miss_m"] <= NOSE_TOLERANCE and not m["judge_disagrees"]
-    assert phases_until_docked(res) in ([1, 2, 3], [1, 2, 3, 4])
+    H, I, S1, S2, D = Phase.HOMING, Phase.RUN_IN, Phase.STAGE1, Phase.STAGE2, Phase.DOCKED
+    assert phases_until_docked(res) in ([H, I, S1, S2], [H, I, S1, S2, D])
     assert m["go_arounds"] == 0
     # the run-in hands stage 1 a vehicle on the axis: stage 1 flies its path to 5 cm
     assert m["max_path_error_by_phase_m"]["stage1"] < 0.05
@@ -99,8 +112,10 @@ def test_homing_from_over_100_m_facing_away_then_docking(runs):
 def test_judgement_refuses_flies_a_go_around_and_then_docks(runs):
     res, m = runs("docking_retry")
     phases = phases_until_docked(res)
-    assert phases[:2] == [2, 5]                 # refused at once: no stage 2 into the cage
-    assert phases[-3:] in ([5, 2, 3], [2, 3, 4]) and m["go_arounds"] == 1 and m["docking_attempts"] == 2
+    S1, S2, D, R, I = Phase.STAGE1, Phase.STAGE2, Phase.DOCKED, Phase.RETRY, Phase.RUN_IN
+    assert phases[:2] == [S1, R]                # refused at once: no stage 2 into the cage
+    assert phases[-4:] in ([R, I, S1, S2], [I, S1, S2, D]) and m["go_arounds"] == 1
+    assert m["docking_attempts"] == 2
     # the refused first approach never reached the funnel: one attempt at the station
     assert m["captured"] and m["capture_attempts"] == 1 and not m["judge_disagrees"]
     assert m["nose_miss_m"] <= NOSE_TOLERANCE

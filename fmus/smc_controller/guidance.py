@@ -1,9 +1,11 @@
 # guidance.py - homing and two-stage docking to a moving launcher (paper secs. 4 and 6)
 """The autopilot's guidance: which reference the SMC tracks, phase by phase.
 
-Phases (the ``phase`` output of the controller FMU)::
+Phases (the ``phase`` output of the controller FMU, ``auvdock_fmu_base.signals.Phase``)::
 
-    0 setpoint   1 homing   2 docking stage 1   3 docking stage 2   4 docked   5 retry
+    0 setpoint  1 homing  2 docking stage 1  3 docking stage 2  4 docked  5 retry  6 run-in
+
+Their transitions are one table, :meth:`DockingGuidance._transition`.
 
 * Homing (4.1): one SQP cubic path to the docking axis ``run_in_offset``
   (30 m) in front of the launcher, then a run-in along the moving axis to the
@@ -42,11 +44,13 @@ Phases (the ``phase`` output of the controller FMU)::
   station's judgement (the Launcher FMU), not this.
 """
 from dataclasses import dataclass, field, replace
-from enum import IntEnum
 from functools import partial
 import math
 
 import numpy as np
+
+from auvdock_fmu_base.signals import Phase
+from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
 from .docking_judgement import docking_possible
 from .homing_path import (HomingPathPlanner, PlannerSettings, dubins_bound, path_with_tangent_lengths,
@@ -61,17 +65,6 @@ def unit(v):
     """v / |v|."""
     v = np.asarray(v, float)
     return v / np.linalg.norm(v)
-
-
-class Phase(IntEnum):
-    """Guidance phases, as reported by the controller's ``phase`` output."""
-
-    SETPOINT = 0
-    HOMING = 1
-    STAGE1 = 2
-    STAGE2 = 3
-    DOCKED = 4
-    RETRY = 5
 
 
 @dataclass(frozen=True)
@@ -120,7 +113,7 @@ class GuidanceParams:
     # follow the heave where the docking point will be when the nose reaches
     # it (time to go = distance / closing speed), instead of where it is now
     heave_intercept: bool = True
-    nose_offset: float = 0.665     # nose ahead of the CB [m] (REMUS length / 2)
+    nose_offset: float = NOSE_OFFSET   # nose ahead of the CB [m] (Prestero, auvdock_fmu_base.vehicle)
     # the funnel the vehicle docks into, as its operator enters it (the
     # station's defaults, fmus/launcher/capture.py): docked when the nose
     # entered the mouth within capture_radius of the axis, funnel_length in
@@ -203,6 +196,11 @@ class PathFollower:
         ref = TrackReference(u_ref, tuple(point), psi, gamma, psi_rate, gamma_rate)
         at_end = j == len(self.points) - 2 and f >= 1.0
         return ref, dist, at_end
+
+    def passed_end(self, p):
+        """The closest point to p is the path's end: the path has been flown."""
+        j, f, _, _ = self.closest(p)
+        return j == len(self.points) - 2 and f >= 1.0
 
 
 def smooth_cubic(plan, p0, t0, p1, t1, settings):
@@ -339,7 +337,6 @@ class DockingGuidance:
         self._task = None             # a PredictedPlan being computed, a slice per step
         self._hold = None             # what is flown meanwhile (see _hold_reference)
         self._lead_in = None          # where the line to the planned path's start begins
-        self._run_in = False
         self._current = np.zeros(3)
         self._heave_known = False
         self._vz_prev = None
@@ -581,11 +578,12 @@ class DockingGuidance:
         R = rotation_zyx(y[9], y[10], y[11])
         pos, vel = np.asarray(y[6:9], float), R @ np.asarray(y[0:3], float)
         speed = float(np.linalg.norm(vel))
-        direction = vel / max(speed, 1e-6)
-        phase = self.log.phase
         self._current = np.asarray(current, float)
         axis = launcher.axis
-        closing = max(float((vel - launcher.velocity) @ axis), 0.5)
+        # the time to go at the docking speed through the water, carried by the current
+        # along the axis: the measured closing speed would move the aim point with every
+        # change of speed (a run-in at u_home, the propeller's lag)
+        closing = max(self.p.u_dock + float((self._current - launcher.velocity) @ axis), 0.5)
         self._t_go = max(float((launcher.position - pos) @ axis) - self.p.nose_offset, 0.0) / closing
         if not self._heave_known:
             # the heave's mean needs two samples of the launcher; hold the
@@ -593,64 +591,88 @@ class DockingGuidance:
             vh = math.hypot(vel[0], vel[1])
             return TrackReference(float(y[0]), tuple(pos), math.atan2(vel[1], vel[0]),
                                   math.atan2(-vel[2], vh))
-
         if self._task is not None:
             self._advance_plan()
-        if phase == Phase.HOMING and self.follower is None and self._task is None and not self._run_in:
-            self._start_plan(pos, direction, launcher, self.p.run_in_offset, self.p.u_home,
-                             ("line", pos, direction, self.p.u_home, False), lead=self.p.plan_lead)
-        if phase == Phase.STAGE1 and self.follower is None and self._task is None:
-            self._enter_stage1(pos, vel, launcher)
-        if self._task is not None:
-            ref, self.log.path_error = self._hold_reference(pos, launcher)
-            return ref
-
-        if self.log.phase in (Phase.HOMING, Phase.STAGE1, Phase.RETRY) and not self._run_in:
-            if self.log.phase == Phase.STAGE1:
-                # the docking path is flown in the heaving frame, so that the
-                # vehicle already follows the heave when stage 2 takes over
-                o, o1, o2, o3 = self._heave_frame(launcher, self.p.u_dock)
-                ref, dist, at_end = self.follower.reference(pos - o, max(speed, 0.5), self.p.u_dock)
-                ref = replace(ref, point=tuple(np.asarray(ref.point) + o), velocity=tuple(o1),
-                              acceleration=tuple(o2), jerk=tuple(o3))
-            else:
-                ref, dist, at_end = self.follower.reference(pos, max(speed, 0.5), self.p.u_home)
-            self.log.path_error = dist
-            if at_end:
-                if self.log.phase == Phase.STAGE1:
-                    self.log.phase = Phase.STAGE2
-                else:                        # homing or a go-around done: run in on the axis
-                    self._run_in, self.follower = True, None
-            return ref
-
-        # stage 2 and docked: the docking axis through the moving docking point
-        L, vL, axis = launcher.position, launcher.velocity, launcher.axis
-        # there is no cage contact model: once docked the vehicle keeps flying
-        # the axis line at the docking speed (REMUS has no trim below ~1 m/s)
-        u_ref = self.p.u_home if self._run_in else self.p.u_dock
-        self.log.path_error = self._axis_offset(pos, launcher, u_ref)
-        ref = self._axis_reference(launcher, u_ref)
-        if self._run_in:
-            if (L - pos) @ axis <= self.p.homing_offset:      # 10 m in front: dock
-                self._run_in = False
-                # the axis is flown on while stage 1 is planned
-                self._enter_stage1(pos, vel, launcher, hold=("axis", self.p.u_dock))
-            return ref
-        if self.log.phase == Phase.STAGE2:
-            nose = pos + self.p.nose_offset * R[:, 0]
-            ahead = (L - nose) @ axis
-            rn = nose - L
-            lateral = float(np.linalg.norm(rn - (rn @ axis) * axis))
-            if ahead <= self.p.funnel_length and math.isnan(self.log.lateral_offset_at_mouth):
-                self.log.lateral_offset_at_mouth = lateral
-            if ahead <= 0.0:
-                hull = math.acos(min(1.0, max(-1.0, float(R[:, 0] @ axis))))
-                self.log.hull_angle_at_docking = hull
-                mouth = self.log.lateral_offset_at_mouth
-                if mouth <= self.p.capture_radius and hull <= self.p.align_tol:
-                    self.log.phase, self.log.docked = Phase.DOCKED, True
-                else:
-                    # past the cage: on along its line while the go-around is planned
-                    self.log.lateral_offset_at_mouth = math.nan
-                    self._start_retry(pos, direction, launcher)
+        self._transition(pos, vel, pos + self.p.nose_offset * R[:, 0], R[:, 0], launcher)
+        ref, self.log.path_error = self._fly(pos, speed, launcher)
         return ref
+
+    # -- the state machine ---------------------------------------------------------
+    def _transition(self, pos, vel, nose, hull_x, launcher):
+        """Every change of phase, in one place; at most one per step.
+
+        ======================  =======================================  =====================
+        phase                   when                                     then
+        ======================  =======================================  =====================
+        HOMING                  no path yet                              plan the homing path
+        HOMING, RETRY           the path flown to its end                RUN_IN
+        RUN_IN                  homing_offset in front of the launcher   judge and plan: STAGE1
+                                                                         (or RETRY)
+        STAGE1                  no path yet (a docking start)            judge and plan
+        STAGE1                  the path flown to its end                STAGE2
+        STAGE2                  the nose at the docking plane            DOCKED if it came
+                                                                         through the funnel,
+                                                                         else RETRY
+        any                     a plan still being made                  (wait for it)
+        ======================  =======================================  =====================
+        """
+        phase, p, L, axis = self.log.phase, self.p, launcher.position, launcher.axis
+        if self._task is not None or phase in (Phase.DOCKED, Phase.SETPOINT):
+            return
+        if phase == Phase.STAGE2:
+            self._judge_entry(pos, vel, nose, hull_x, launcher)
+        elif self.follower is None and phase == Phase.HOMING:
+            direction = vel / max(float(np.linalg.norm(vel)), 1e-6)
+            self._start_plan(pos, direction, launcher, p.run_in_offset, p.u_home,
+                             ("line", pos, direction, p.u_home, False), lead=p.plan_lead)
+        elif self.follower is None and phase == Phase.STAGE1:
+            self._enter_stage1(pos, vel, launcher)
+        elif phase == Phase.RUN_IN:
+            if (L - pos) @ axis <= p.homing_offset:          # 10 m in front: dock
+                # the axis is flown on while stage 1 is planned
+                self._enter_stage1(pos, vel, launcher, hold=("axis", p.u_dock))
+        elif phase == Phase.STAGE1:
+            if self.follower.passed_end(pos - self._heave_frame(launcher, p.u_dock)[0]):
+                self.log.phase = Phase.STAGE2
+        elif phase in (Phase.HOMING, Phase.RETRY) and self.follower.passed_end(pos):
+            self.log.phase, self.follower = Phase.RUN_IN, None
+
+    def _judge_entry(self, pos, vel, nose, hull_x, launcher):
+        """Stage 2: the vehicle's own judgement of the funnel (see the module docstring)."""
+        L, axis = launcher.position, launcher.axis
+        ahead = (L - nose) @ axis
+        rn = nose - L
+        lateral = float(np.linalg.norm(rn - (rn @ axis) * axis))
+        if ahead <= self.p.funnel_length and math.isnan(self.log.lateral_offset_at_mouth):
+            self.log.lateral_offset_at_mouth = lateral
+        if ahead > 0.0:
+            return
+        hull = math.acos(min(1.0, max(-1.0, float(hull_x @ axis))))
+        self.log.hull_angle_at_docking = hull
+        if self.log.lateral_offset_at_mouth <= self.p.capture_radius and hull <= self.p.align_tol:
+            self.log.phase, self.log.docked = Phase.DOCKED, True
+        else:
+            # past the cage: on along its line while the go-around is planned
+            self.log.lateral_offset_at_mouth = math.nan
+            self._start_retry(pos, vel / max(float(np.linalg.norm(vel)), 1e-6), launcher)
+
+    def _fly(self, pos, speed, launcher):
+        """The reference of the present phase, and the distance from it (no transitions here)."""
+        phase, p = self.log.phase, self.p
+        if self._task is not None:
+            return self._hold_reference(pos, launcher)
+        if phase in (Phase.HOMING, Phase.RETRY):
+            ref, dist, _ = self.follower.reference(pos, max(speed, 0.5), p.u_home)
+            return ref, dist
+        if phase == Phase.STAGE1:
+            # the docking path is flown in the heaving frame, so that the
+            # vehicle already follows the heave when stage 2 takes over
+            o, o1, o2, o3 = self._heave_frame(launcher, p.u_dock)
+            ref, dist, _ = self.follower.reference(pos - o, max(speed, 0.5), p.u_dock)
+            return replace(ref, point=tuple(np.asarray(ref.point) + o), velocity=tuple(o1),
+                           acceleration=tuple(o2), jerk=tuple(o3)), dist
+        # the run-in, stage 2 and docked: the docking axis through the moving docking point.
+        # There is no cage contact model: once docked the vehicle keeps flying the axis
+        # line at the docking speed (REMUS has no trim below ~1 m/s)
+        u_ref = p.u_home if phase == Phase.RUN_IN else p.u_dock
+        return self._axis_reference(launcher, u_ref), self._axis_offset(pos, launcher, u_ref)
