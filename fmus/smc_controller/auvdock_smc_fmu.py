@@ -36,7 +36,10 @@ _GUIDANCE = (("u_home", "m/s", 0.8, 2.6, "homing speed"), ("u_dock", "m/s", 0.8,
              ("funnel_length", "m", 0.0, 20.0, "the funnel's mouth plane is this far in front of "
                                                "the docking point"),
              ("align_tol", "rad", 0.01, 1.5, "docked (belief): hull x axis within this of the "
-                                             "docking axis at the docking plane (the cone's half-angle)"))
+                                             "docking axis at the docking plane (the cone's half-angle)"),
+             ("max_closing_speed", "m/s", 0.5, 10.0, "the station's largest closing speed: docked "
+                                                     "(belief) only below it, and the docking speed is "
+                                                     "lowered to keep 90 % of it"))
 
 
 class SmcController(CheckedSlave):

@@ -39,7 +39,8 @@ Their transitions are one table, :meth:`DockingGuidance._transition`.
   docks into (a passive cone, ``funnel_length`` long, in front of the docking
   point): the nose crossed the funnel's mouth plane within ``capture_radius``
   (the mouth radius) of the axis, and the hull meets the docking plane within
-  ``align_tol`` (the cone's half-angle) of the axis.  A nose that arrives
+  ``align_tol`` (the cone's half-angle) of the axis, closing no faster than
+  ``max_closing_speed``.  A nose that arrives
   outside these is a failed docking and starts a retry.  Ground truth is the
   station's judgement (the Launcher FMU), not this.
 """
@@ -122,6 +123,18 @@ class GuidanceParams:
     capture_radius: float = 0.5    # funnel mouth radius [m]
     funnel_length: float = 1.0     # mouth plane to docking plane [m]
     align_tol: float = math.atan((0.5 - 0.125) / 1.0)   # cone half-angle [rad]
+    # the station's largest closing speed along the axis [m/s]: docked only
+    # below it, and the docking speed through the water is lowered so that the
+    # current and the cage's drift toward the vehicle keep the closing speed
+    # under CLOSING_MARGIN of it
+    max_closing_speed: float = 2.5
+
+
+# fly at most this share of the station's closing-speed limit (the surge loop's
+# error and the heave's rate along a pitched hull take the rest)
+CLOSING_MARGIN = 0.9
+# the slowest docking speed through the water [m/s]: REMUS has no trim much below
+U_DOCK_MIN = 1.2
 
 
 @dataclass
@@ -342,6 +355,7 @@ class DockingGuidance:
         self._vz_prev = None
         self._z_mean = None
         self._t_go = 0.0
+        self._u_dock = params.u_dock
 
     # -- launcher prediction -------------------------------------------------
     def _observe(self, launcher, h):
@@ -422,11 +436,11 @@ class DockingGuidance:
         flies it (see :meth:`_heave_frame`).
         """
         return (self.predict(launcher, T, heave=False) - offset * launcher.axis
-                - self._nose_shift(launcher, self.p.u_dock, current, T, heave=False)[0])
+                - self._nose_shift(launcher, self._u_dock, current, T, heave=False)[0])
 
     def _target_tangent(self, launcher, T):
         """The path's end tangent: along the drifting axis, T s ahead."""
-        return unit(self._ground_velocity(launcher, self.p.u_dock, T, heave=False))
+        return unit(self._ground_velocity(launcher, self._u_dock, T, heave=False))
 
     def _start_plan(self, position, direction, launcher, offset, speed, hold, lead=0.0, smooth=False,
                     **settings):
@@ -475,14 +489,14 @@ class DockingGuidance:
     def _plan_stage1(self, position, velocity, launcher, hold):
         # planned in the heaving frame it is flown in: from where the vehicle is
         # relative to the heave, moving as it does relative to it
-        o, o1, _, _ = self._heave_frame(launcher, self.p.u_dock)
+        o, o1, _, _ = self._heave_frame(launcher, self._u_dock)
         start, direction = position - o, unit(velocity - o1)
         # the stage-1 path is nearly straight: one cubic (eq. 4.1) is taken if it
         # is feasible; its shortest form is replaced by the chord-length cubic
         # where that keeps the bounds (stage1_smooth), so the solve needs only
         # stage1_maxiter iterations, a step or two of work
-        self._start_plan(start, direction, launcher, self.p.stage2_offset, self.p.u_dock,
-                         hold or ("line", start, direction, self.p.u_dock, True),
+        self._start_plan(start, direction, launcher, self.p.stage2_offset, self._u_dock,
+                         hold or ("line", start, direction, self._u_dock, True),
                          segments=(1, "dubins"), good_enough=math.inf, ftol=1e-11,
                          maxiter=self.p.stage1_maxiter, rho=self.p.stage1_rho,
                          smooth=self.p.stage1_smooth)
@@ -580,10 +594,15 @@ class DockingGuidance:
         speed = float(np.linalg.norm(vel))
         self._current = np.asarray(current, float)
         axis = launcher.axis
-        # the time to go at the docking speed through the water, carried by the current
-        # along the axis: the measured closing speed would move the aim point with every
-        # change of speed (a run-in at u_home, the propeller's lag)
-        closing = max(self.p.u_dock + float((self._current - launcher.velocity) @ axis), 0.5)
+        # the docking speed through the water, lowered where the current and the cage's
+        # drift along the axis would close faster than the station takes
+        carried = float((self._current - launcher.velocity) @ axis)
+        self._u_dock = min(self.p.u_dock, max(CLOSING_MARGIN * self.p.max_closing_speed - carried,
+                                              U_DOCK_MIN))
+        # the time to go at that speed, carried by the current along the axis: the
+        # measured closing speed would move the aim point with every change of speed
+        # (a run-in at u_home, the propeller's lag)
+        closing = max(self._u_dock + carried, 0.5)
         self._t_go = max(float((launcher.position - pos) @ axis) - self.p.nose_offset, 0.0) / closing
         if not self._heave_known:
             # the heave's mean needs two samples of the launcher; hold the
@@ -630,9 +649,9 @@ class DockingGuidance:
         elif phase == Phase.RUN_IN:
             if (L - pos) @ axis <= p.homing_offset:          # 10 m in front: dock
                 # the axis is flown on while stage 1 is planned
-                self._enter_stage1(pos, vel, launcher, hold=("axis", p.u_dock))
+                self._enter_stage1(pos, vel, launcher, hold=("axis", self._u_dock))
         elif phase == Phase.STAGE1:
-            if self.follower.passed_end(pos - self._heave_frame(launcher, p.u_dock)[0]):
+            if self.follower.passed_end(pos - self._heave_frame(launcher, self._u_dock)[0]):
                 self.log.phase = Phase.STAGE2
         elif phase in (Phase.HOMING, Phase.RETRY) and self.follower.passed_end(pos):
             self.log.phase, self.follower = Phase.RUN_IN, None
@@ -649,7 +668,9 @@ class DockingGuidance:
             return
         hull = math.acos(min(1.0, max(-1.0, float(hull_x @ axis))))
         self.log.hull_angle_at_docking = hull
-        if self.log.lateral_offset_at_mouth <= self.p.capture_radius and hull <= self.p.align_tol:
+        closing = float((vel - launcher.velocity) @ axis)
+        if (self.log.lateral_offset_at_mouth <= self.p.capture_radius and hull <= self.p.align_tol
+                and closing <= self.p.max_closing_speed):
             self.log.phase, self.log.docked = Phase.DOCKED, True
         else:
             # past the cage: on along its line while the go-around is planned
@@ -667,12 +688,12 @@ class DockingGuidance:
         if phase == Phase.STAGE1:
             # the docking path is flown in the heaving frame, so that the
             # vehicle already follows the heave when stage 2 takes over
-            o, o1, o2, o3 = self._heave_frame(launcher, p.u_dock)
-            ref, dist, _ = self.follower.reference(pos - o, max(speed, 0.5), p.u_dock)
+            o, o1, o2, o3 = self._heave_frame(launcher, self._u_dock)
+            ref, dist, _ = self.follower.reference(pos - o, max(speed, 0.5), self._u_dock)
             return replace(ref, point=tuple(np.asarray(ref.point) + o), velocity=tuple(o1),
                            acceleration=tuple(o2), jerk=tuple(o3)), dist
         # the run-in, stage 2 and docked: the docking axis through the moving docking point.
         # There is no cage contact model: once docked the vehicle keeps flying the axis
         # line at the docking speed (REMUS has no trim below ~1 m/s)
-        u_ref = p.u_home if phase == Phase.RUN_IN else p.u_dock
+        u_ref = p.u_home if phase == Phase.RUN_IN else self._u_dock
         return self._axis_reference(launcher, u_ref), self._axis_offset(pos, launcher, u_ref)
