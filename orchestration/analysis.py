@@ -170,13 +170,22 @@ def implemented_loop_radius(controller=None, model=None, h=0.1):
     ref = LineReference(ctrl.trim.u, x0[7], x0[8])
     ints = [m.name for m in MODES if ctrl.gains.mode(m.name).integral]
 
+    # its states: the integrals, the actuator estimate, the command being applied and,
+    # where it has one, the model-error estimator's memory
+    estimating = ctrl.model_error is not None
+
     def get_z(c):
-        return np.r_[[c.integrals[m] for m in ints], c.actuators, c.applied]
+        return np.r_[[c.integrals[m] for m in ints], c.actuators,
+                     c.model_error.state if estimating else [], c.applied]
 
     def set_z(c, z):
         for i, m in enumerate(ints):
             c.integrals[m] = z[i]
-        c.actuators, c.applied = z[len(ints):len(ints) + 4].copy(), z[len(ints) + 4:].copy()
+        k = len(ints)
+        c.actuators = z[k:k + 4].copy()
+        if estimating:
+            c.model_error.state = z[k + 4:k + 22]
+        c.applied = z[-4:].copy()
 
     base = copy.deepcopy(ctrl)
     for _ in range(200):          # settle the controller's own states at the trim

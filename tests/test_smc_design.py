@@ -107,6 +107,26 @@ def test_analyse_cli_exit_codes(tmp_path):
     assert bad.returncode == 1 and "FAILED" in bad.stdout
 
 
+def test_model_error_estimate_converges_on_a_constant_error():
+    """nu evolves with the model's rate plus a constant error d0; the estimate reaches d0
+    within 1 % after ten time constants (a first-order low-pass of the exact difference)."""
+    from auvdock_smc.sliding_mode import ModelErrorEstimator
+    h, tau = 0.1, 0.5
+    d0 = np.array([0.05, -0.1, 0.02, 0.3, -0.2, 0.4])
+    est = ModelErrorEstimator(tau)
+    nu = np.zeros(6)
+    for k in range(int(10 * tau / h) + 1):
+        model_rate = np.sin(0.3 * k * h + np.arange(6))        # any model prediction
+        d = est.update(nu, model_rate, h)
+        # the next velocity: the trapezoid of the model's rate at both ends, plus d0
+        next_rate = np.sin(0.3 * (k + 1) * h + np.arange(6))
+        nu = nu + h * (0.5 * (model_rate + next_rate) + d0)
+    np.testing.assert_allclose(d, d0, rtol=0.01)
+    # a wild measurement is clipped at the bound, not taken whole
+    est.update(nu + 100.0, next_rate, h)
+    assert np.all(np.abs(est.d) <= est.bound + 1e-12)
+
+
 def test_fin_commands_stay_within_the_stall_of_the_local_flow(ctrl):
     """The rudder bounds are the rudder's local flow angle +- (stall + margin), clipped at
     +-30 deg; the stern planes' likewise from theirs (flow angles as in the plant's fin model)."""

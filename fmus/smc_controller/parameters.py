@@ -70,6 +70,9 @@ class SmcGains:
     # adds no lift, but a fin driven to 30 deg takes the servo's slew time to
     # come back through the useless range when the turn must be reversed
     stall_margin: float = math.radians(3.0)            # [rad]
+    # Time constant of the estimate of the design model's error in the body
+    # accelerations (None: no estimate), see sliding_mode.ModelErrorEstimator
+    model_error_tau: float = 0.3         # [s]
 
     def mode(self, name):
         """The ModeGains of mode ``name``."""

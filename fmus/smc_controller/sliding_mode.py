@@ -45,7 +45,7 @@ from .design import (CONTROL_INPUTS, MODES, linearize, mode_model,
                      sliding_surface, with_integral)
 from .parameters import DEFAULT_GAINS
 
-__all__ = ["TrackReference", "LineReference", "SlidingModeController",
+__all__ = ["TrackReference", "LineReference", "SlidingModeController", "ModelErrorEstimator",
            "rigid_body_linearization", "boundary_sat", "actuators_from_controls"]
 
 def boundary_sat(x):
@@ -105,6 +105,48 @@ def LineReference(u_ref, Y_ref, Z_ref):
     return TrackReference(u_ref, (0.0, Y_ref, Z_ref))
 
 
+class ModelErrorEstimator:
+    """The design model's error in the body accelerations, from the measured velocities.
+
+    Over the last step the measured nu changed by nu_k - nu_{k-1}; the model,
+    at the measured states and the estimated actuators, predicted the
+    trapezoidal mean of its nu_dot at both ends.  The difference, low-passed
+    with time constant ``tau``, is the estimate d, and the equivalent control
+    uses nu_dot_model + d (time-delay estimation of the perturbation).  It
+    takes up what no fixed switching gain covers well: an unstable hull whose
+    damping or added mass the model gets wrong, the water's acceleration in
+    a wave, fin lift beyond the model.  ``bound`` clips each component.
+    """
+
+    def __init__(self, tau, bound=(0.5, 0.5, 0.5, 2.0, 2.0, 2.0)):
+        self.tau, self.bound = tau, np.asarray(bound, float)
+        self.reset()
+
+    def reset(self):
+        self.nu_prev = np.full(6, np.nan)
+        self.nu_dot_prev = np.full(6, np.nan)
+        self.d = np.zeros(6)
+
+    def update(self, nu, nu_dot_model, h):
+        """Take the step's measurement; returns the estimate d [m/s^2, rad/s^2, body]."""
+        nu, nu_dot_model = np.asarray(nu, float), np.asarray(nu_dot_model, float)
+        if np.all(np.isfinite(self.nu_prev)):
+            raw = (nu - self.nu_prev) / h - 0.5 * (nu_dot_model + self.nu_dot_prev)
+            self.d = self.d + h / (self.tau + h) * (np.clip(raw, -self.bound, self.bound) - self.d)
+        self.nu_prev, self.nu_dot_prev = nu.copy(), nu_dot_model.copy()
+        return self.d
+
+    @property
+    def state(self):
+        """The estimator's states as one vector (for the linearisation in the analysis)."""
+        return np.r_[self.nu_prev, self.nu_dot_prev, self.d]
+
+    @state.setter
+    def state(self, z):
+        z = np.asarray(z, float)
+        self.nu_prev, self.nu_dot_prev, self.d = z[0:6].copy(), z[6:12].copy(), z[12:18].copy()
+
+
 class SlidingModeController:
     """The autopilot's SMC: design at construction, one :meth:`update` per control step.
 
@@ -157,6 +199,8 @@ class SlidingModeController:
         self.actuators = np.array(actuators, dtype=float)   # estimate at the current time
         self.applied = self.actuators.copy()                # command the plant uses now
         self.integrals = {m.name: 0.0 for m in MODES}       # int(e_tracked) dt per mode
+        tau = self.gains.model_error_tau
+        self.model_error = None if tau is None else ModelErrorEstimator(tau)
 
     def _propagate(self, h):
         # the plant's own servo model, run on the command it is being given,
@@ -294,6 +338,8 @@ class SlidingModeController:
         g, p = self.gains, self.model.p
         act = self.actuators
         nu_dot = state_derivative(0.0, np.r_[y, act], np.r_[act, c], self.model)[:6]
+        d = np.zeros(6) if self.model_error is None else self.model_error.update(y[0:6], nu_dot, h)
+        nu_dot = nu_dot + d
         err = self.errors(y, ref)
         S = {m: self.surfaces[m].S[0] for m in err}
         s = {m: float(S[m] @ err[m][0]) for m in err}
@@ -322,7 +368,7 @@ class SlidingModeController:
         # lead on the command (bounded by the +-20 rps limit and the rate limit)
         act_new = act.copy()
         act_new[1:] = (dr, 0.5 * (ds + drol), 0.5 * (ds - drol))
-        u_dot0 = state_derivative(0.0, np.r_[y, act_new], np.r_[act_new, c], self.model)[0]
+        u_dot0 = state_derivative(0.0, np.r_[y, act_new], np.r_[act_new, c], self.model)[0] + d[0]
         X_est = propeller_forces(p, act[0], u)[0]
         X_new = X_est + (s_dot_des["surge"] - s_dot_free["surge"] + nu_dot[0] - u_dot0) \
             / self.model.M_inv[0, 0]
