@@ -351,6 +351,7 @@ class DockingGuidance:
         self._hold = None             # what is flown meanwhile (see _hold_reference)
         self._lead_in = None          # where the line to the planned path's start begins
         self._current = np.zeros(3)
+        self._entry_prev = None       # (ahead, lateral, hull angle) of the nose at the last stage-2 step
         self._heave_known = False
         self._vz_prev = None
         self._z_mean = None
@@ -509,6 +510,7 @@ class DockingGuidance:
     def _enter_stage1(self, position, velocity, launcher, hold=None):
         self.log.attempts += 1
         self.log.lateral_offset_at_mouth = math.nan
+        self._entry_prev = None
         entry = self.predict(launcher, 0.0) - self.p.stage2_offset * launcher.axis
         direction = unit(velocity)
         possible, _ = docking_possible(position, direction, entry, self.p.rho)
@@ -638,8 +640,10 @@ class DockingGuidance:
         phase, p, L, axis = self.log.phase, self.p, launcher.position, launcher.axis
         if self._task is not None or phase in (Phase.DOCKED, Phase.SETPOINT):
             return
+        hull = self._watch_entry(nose, hull_x, launcher) if phase in (Phase.STAGE1, Phase.STAGE2) else None
         if phase == Phase.STAGE2:
-            self._judge_entry(pos, vel, nose, hull_x, launcher)
+            if hull is not None:
+                self._judge_entry(pos, vel, hull, launcher)
         elif self.follower is None and phase == Phase.HOMING:
             direction = vel / max(float(np.linalg.norm(vel)), 1e-6)
             self._start_plan(pos, direction, launcher, p.run_in_offset, p.u_home,
@@ -656,17 +660,34 @@ class DockingGuidance:
         elif phase in (Phase.HOMING, Phase.RETRY) and self.follower.passed_end(pos):
             self.log.phase, self.follower = Phase.RUN_IN, None
 
-    def _judge_entry(self, pos, vel, nose, hull_x, launcher):
-        """Stage 2: the vehicle's own judgement of the funnel (see the module docstring)."""
+    def _watch_entry(self, nose, hull_x, launcher):
+        """Stages 1 and 2: the nose's offset at the funnel's mouth plane and the hull's angle at
+        the docking plane, interpolated between the two steps that straddle each plane, as the
+        station does (the step after a plane sees the nose up to 0.2 m further on).
+
+        Returns the hull angle at the docking plane once the nose has reached it, else None.
+        """
         L, axis = launcher.position, launcher.axis
-        ahead = (L - nose) @ axis
+        ahead = float((L - nose) @ axis)
         rn = nose - L
         lateral = float(np.linalg.norm(rn - (rn @ axis) * axis))
-        if ahead <= self.p.funnel_length and math.isnan(self.log.lateral_offset_at_mouth):
-            self.log.lateral_offset_at_mouth = lateral
-        if ahead > 0.0:
-            return
         hull = math.acos(min(1.0, max(-1.0, float(hull_x @ axis))))
+        prev, self._entry_prev = self._entry_prev, (ahead, lateral, hull)
+
+        def at_plane(distance, now, index):
+            if prev is None or prev[0] <= distance or prev[0] == ahead:
+                return now            # no step before the plane: the nearest sample
+            f = (prev[0] - distance) / (prev[0] - ahead)
+            return prev[index] + f * (now - prev[index])
+        if ahead <= self.p.funnel_length and math.isnan(self.log.lateral_offset_at_mouth):
+            self.log.lateral_offset_at_mouth = at_plane(self.p.funnel_length, lateral, 1)
+        return at_plane(0.0, hull, 2) if ahead <= 0.0 else None
+
+    def _judge_entry(self, pos, vel, hull, launcher):
+        """Stage 2, the nose at the docking plane: the vehicle's own judgement of the funnel
+        (see the module docstring)."""
+        axis = launcher.axis
+        self._entry_prev = None
         self.log.hull_angle_at_docking = hull
         closing = float((vel - launcher.velocity) @ axis)
         if (self.log.lateral_offset_at_mouth <= self.p.capture_radius and hull <= self.p.align_tol
