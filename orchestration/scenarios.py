@@ -161,7 +161,7 @@ def _docking_start(current, u0=2.0):
     drifting docking axis at the heave's mean depth (ground velocity along the
     axis plus the cage's drift), in trim through the water.  It does not
     follow the heave: the guidance aims at the heave where the nose will meet
-    the cage (GuidanceParams.heave_intercept), so a start tailored to the
+    the cage (DockingGuidance._heave_aim), so a start tailored to the
     heave's phase at t0 would only mislead it.
     """
     from auvdock_plant.trim import trim_at_speed

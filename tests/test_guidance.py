@@ -44,7 +44,7 @@ def test_stage1_prediction_converges():
     # the stage-2 entry point where the launcher will be after T, at the heave's mean depth,
     # moved back across the axis by the nose's offset
     expected = (g.predict(L, T, heave=False) - g.p.stage2_offset * L.axis
-                - g._nose_shift(L, g.p.u_dock, np.zeros(3), T, heave=False)[0])
+                - g._nose_shift(L, g.p.u_dock, np.zeros(3)))
     assert np.linalg.norm(end - expected) < 2 * g.p.replan_tol
     assert expected[2] == pytest.approx(10.0, abs=1e-9)     # the heave's mean is Z0
 
@@ -94,7 +94,7 @@ def test_homing_plan_is_made_over_steps_while_the_vehicle_holds_its_course():
 
 @pytest.mark.parametrize("phase_deg", [0.0, 90.0, 200.0])
 def test_stage2_aims_at_the_heave_where_the_nose_will_meet_it(phase_deg):
-    """Stage 2 follows the heave at the time to go (heave_intercept), not the heave now.
+    """Stage 2 follows the heave at the time to go (_heave_aim), not the heave now.
 
     The vehicle flies the axis at 2 m/s through still water, 6 m behind a heaving,
     non-drifting docking point: the depth it is given is the docking point's depth when the

@@ -141,4 +141,6 @@ def test_fin_commands_stay_within_the_stall_of_the_local_flow(ctrl):
     assert (lo_s, hi_s) == pytest.approx((max(-g.fin_max, a_s - reach), min(g.fin_max, a_s + reach)))
     # the flow is through the water: a cross current moves the rudder's window
     (lo_c, hi_c), _ = ctrl.fin_limits(y, (0.0, 0.3, 0.0))     # psi = 0: body y is east
-    assert (lo_c + hi_c) / 2 == pytest.approx(m.atan2(-0.3 * p.x_fin, 2.0), abs=1e-12) or hi_c == g.fin_max
+    centre = m.atan2(-0.3 * p.x_fin, 2.0)                     # v through the water is 0
+    assert centre + reach < g.fin_max                         # the window is not clipped here
+    assert (lo_c, hi_c) == pytest.approx((centre - reach, centre + reach), abs=1e-12)

@@ -17,16 +17,17 @@ Their transitions are one table, :meth:`DockingGuidance._transition`.
   ``replan_tol``.  Before planning, the failure judgement (sec. 6) is made; if
   docking is not possible a retry path is flown to ``retry_offset`` in front
   of the launcher (a go-around) and stage 1 starts again.
-  Paths are planned at the heave's mean depth; the stage-1 path is flown in
-  the heaving frame (the known heave added to it), so that stage 2 takes over
-  from a vehicle that already follows the heave.
+  Paths are planned at the heave's mean depth; the stage-1 path is flown with
+  the heave it aims at added (:meth:`DockingGuidance._heave_aim`: the docking
+  point's heave when the nose will meet it, the time to go ahead), as stage 2
+  flies the axis, so the handover has no jump.
 * Stage 2 (4.2.2): no path; the SMC tracks the docking axis through the
-  docking point in real time, its drift and heave fed forward (the heave
-  period is taken as known, as in the paper's simulation; its mean depth is
-  estimated from the launcher's vertical velocity).
+  docking point, its drift fed forward and its heave aimed at as in stage 1
+  (the heave period is taken as known, as in the paper's simulation; its
+  mean depth is estimated from the launcher's vertical velocity).
 * Throughout docking the CB's reference is the axis moved back by the nose's
   offset across it, so that the nose, crabbed into the cross flow and pitched
-  with the heave, flies the axis.
+  into a vertical current, flies the axis.
 * Planning is anytime: a path (with its Fig. 5 prediction) is computed a
   bounded slice per control step (``slice_work`` SLSQP iterations times
   segments, :class:`PredictedPlan`), so that no step stalls a real-time host.  While it
@@ -77,10 +78,9 @@ class GuidanceParams:
     u_dock: float = 2.0            # docking speed [m/s]
     homing_offset: float = 10.0    # homing ends this far in front of the launcher [m] (paper)
     # stage 2 (the docking axis tracked as a straight line) starts this far in
-    # front [m].  The paper hands over at 5 m; here stage 1 already follows the
-    # heave in real time (its path is flown in the heaving frame), and a
-    # handover 5 m out steps the reference's turn rate from the path's end
-    # curvature to zero with 2 s left.  Over 100 runs of campaigns/paper.toml
+    # front [m].  The paper hands over at 5 m; here stage 1 already flies the
+    # heave it aims at, and a handover 5 m out steps the reference's turn rate
+    # from the path's end curvature to zero with 2 s left.  Over 100 runs of campaigns/paper.toml
     # the median nose miss was 8.5 cm at 5 m, 6.4 at 3.5 m, 2.7 at 2 m and 3.0
     # at 1 m (paper-grade 33, 38, 81, 92 %); the ``docking`` scenario at
     # 0.2 m/s misses by 12 cm at 1 m, 6.1 at 1.5 m and 4.3 at 2 m: 2 m it is
@@ -111,9 +111,6 @@ class GuidanceParams:
     # known heave period [s] (paper 5.2); the amplitude is not needed: the
     # heave's mean and phase come from the launcher's vz (see _observe)
     heave_period: float = 7.0
-    # follow the heave where the docking point will be when the nose reaches
-    # it (time to go = distance / closing speed), instead of where it is now
-    heave_intercept: bool = True
     nose_offset: float = NOSE_OFFSET   # nose ahead of the CB [m] (Prestero, auvdock_fmu_base.vehicle)
     # the funnel the vehicle docks into, as its operator enters it (the
     # station's defaults, fmus/launcher/capture.py): docked when the nose
@@ -398,50 +395,41 @@ class DockingGuidance:
         return launcher.position[2] if self._z_mean is None else self._z_mean
 
     # -- planning ---------------------------------------------------------------
-    def _ground_velocity(self, launcher, u, T, heave=True):
-        """Ground velocity that holds the vehicle on the drifting (and heaving) axis T s ahead.
-
-        u along the axis plus the cage's velocity across it.
-        """
+    def _ground_velocity(self, launcher, u):
+        """Ground velocity that holds the vehicle on the drifting axis: u along the axis plus
+        the cage's horizontal velocity across it."""
         axis = launcher.axis
-        vz = self._heave(launcher, T)[1] if heave else 0.0
-        v = np.array([launcher.velocity[0], launcher.velocity[1], vz])
+        v = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
         return u * axis + v - (v @ axis) * axis
 
-    def _nose_shift(self, launcher, u, current, T=0.0, heave=True):
-        """Offset of the nose across the axis when the vehicle holds it, and its rate and acceleration.
+    def _nose_shift(self, launcher, u, current):
+        """Offset of the nose across the axis when the vehicle holds it [m, NED].
 
         The hull points along its velocity through the water (ground velocity
-        minus current), so crabbing into a cross current or climbing with the
-        heave puts the nose nose_offset * sin(angle) off the CB's track: 12 cm at
-        10 deg.  The CB tracks the axis moved back by this offset, so the nose
-        flies the axis.  It is computed from the references, not the measured
-        attitude: feeding the attitude back into the reference destabilises
-        the steering.
+        minus current), so crabbing into a cross current or pitching into a
+        vertical one puts the nose nose_offset * sin(angle) off the CB's track:
+        11 cm at 10 deg.  The CB tracks the axis moved back by this offset, so
+        the nose flies the axis.  It is computed from the references, not the
+        measured attitude: feeding the attitude back into the reference
+        destabilises the steering.  (The drift is constant, so the offset is
+        the same at any time ahead.)
         """
-        axis, w = launcher.axis, 2 * math.pi / self.p.heave_period
-        d = self._ground_velocity(launcher, u, T, heave) - np.asarray(current, float)
-        nd = float(np.linalg.norm(d))
-        n = d / nd
-        zc, vz = self._heave(launcher, T) if heave else (0.0, 0.0)
-        d1, d2 = np.array([0.0, 0.0, -w**2 * zc]), np.array([0.0, 0.0, -w**2 * vz])
-        n1 = (d1 - n * (n @ d1)) / nd
-        n2 = (d2 - n * (n @ d2)) / nd       # products of first derivatives dropped: 1e-3 m/s^2
-        perp = lambda v: self.p.nose_offset * (v - (v @ axis) * axis)
-        return perp(n), perp(n1), perp(n2)
+        axis = launcher.axis
+        n = unit(self._ground_velocity(launcher, u) - np.asarray(current, float))
+        return self.p.nose_offset * (n - (n @ axis) * axis)
 
     def _target_point(self, launcher, offset, current, T):
         """Where the CB must be T s ahead for the nose to be on the axis ``offset`` in front.
 
-        At the heave's mean depth: stage 1 adds the heave to its path as it
-        flies it (see :meth:`_heave_frame`).
+        At the heave's mean depth: stage 1 adds the heave it aims at to its path
+        as it flies it (see :meth:`_heave_aim`).
         """
         return (self.predict(launcher, T, heave=False) - offset * launcher.axis
-                - self._nose_shift(launcher, self._u_dock, current, T, heave=False)[0])
+                - self._nose_shift(launcher, self._u_dock, current))
 
     def _target_tangent(self, launcher, T):
-        """The path's end tangent: along the drifting axis, T s ahead."""
-        return unit(self._ground_velocity(launcher, self._u_dock, T, heave=False))
+        """The path's end tangent: along the drifting axis."""
+        return unit(self._ground_velocity(launcher, self._u_dock))
 
     def _start_plan(self, position, direction, launcher, offset, speed, hold, lead=0.0, smooth=False,
                     **settings):
@@ -488,10 +476,8 @@ class DockingGuidance:
                               f"{task.path.message}")
 
     def _plan_stage1(self, position, velocity, launcher, hold):
-        # planned in the heaving frame it is flown in: from where the vehicle is
-        # relative to the heave, moving as it does relative to it
-        o, o1, _, _ = self._heave_frame(launcher, self._u_dock)
-        start, direction = position - o, unit(velocity - o1)
+        # planned about the mean depth, as it is flown with the heave it aims at added
+        start, direction = position - self._heave_aim(launcher), unit(velocity)
         # the stage-1 path is nearly straight: one cubic (eq. 4.1) is taken if it
         # is feasible; its shortest form is replaced by the chord-length cubic
         # where that keeps the bounds (stage1_smooth), so the solve needs only
@@ -531,49 +517,36 @@ class DockingGuidance:
     def _hold_reference(self, pos, launcher):
         """What the vehicle flies while a plan is computed, and its distance from it.
 
-        ``("line", point, direction, u, heaving)``: the straight line of its
-        motion when planning began (in the heaving frame for stage 1, the
-        frame its path is planned in); ``("axis", u)``: the docking axis.
+        ``("line", point, direction, u, aimed)``: the straight line of its
+        motion when planning began (for stage 1 with the heave it aims at
+        added, as its path is flown); ``("axis", u)``: the docking axis.
         """
         if self._hold[0] == "axis":
             u_ref = self._hold[1]
             return self._axis_reference(launcher, u_ref), self._axis_offset(pos, launcher, u_ref)
-        _, point, d, u_ref, heaving = self._hold
+        _, point, d, u_ref, aimed = self._hold
         psi, gamma = math.atan2(d[1], d[0]), math.atan2(-d[2], math.hypot(d[0], d[1]))
-        if heaving:
-            o, o1, o2, o3 = self._heave_frame(launcher, u_ref)
-            ref = TrackReference(u_ref, tuple(point + o), psi, gamma, velocity=tuple(o1),
-                                 acceleration=tuple(o2), jerk=tuple(o3))
-            rel = pos - o - point
-        else:
-            ref, rel = TrackReference(u_ref, tuple(point), psi, gamma), pos - point
-        return ref, float(np.linalg.norm(rel - (rel @ d) * d))
+        o = self._heave_aim(launcher) if aimed else np.zeros(3)
+        rel = pos - o - point
+        return (TrackReference(u_ref, tuple(point + o), psi, gamma),
+                float(np.linalg.norm(rel - (rel @ d) * d)))
 
-    def _heave_frame(self, launcher, u):
-        """Offset of the heaving axis from its mean, with its rate, acceleration and jerk.
+    def _heave_aim(self, launcher):
+        """The heave the vehicle aims at: the docking point's excursion from its mean depth when
+        the nose will meet it, the time to go ahead [m, NED]; not its depth now.
 
-        The heave excursion, less the change it makes to the nose shift: the
-        CB reference that keeps the nose on the heaving axis is the one for
-        the mean axis plus this offset.
+        The aim point moves only as the time to go is revised, and becomes the
+        real-time depth at the cage.  Tracking the heave in real time pitched
+        the hull +-25 deg with the stern planes saturated (issue 10 C).
         """
-        w = 2 * math.pi / self.p.heave_period
-        ez = np.array([0.0, 0.0, 1.0])
-        if self.p.heave_intercept:
-            z = np.zeros(3)
-            return self._heave(launcher, self._t_go)[0] * ez, z, z, z
-        zc, vz = self._heave(launcher, 0.0)
-        s, s1, s2 = self._nose_shift(launcher, u, self._current)
-        s0 = self._nose_shift(launcher, u, self._current, heave=False)[0]
-        return zc * ez - (s - s0), vz * ez - s1, -w**2 * zc * ez - s2, -w**2 * vz * ez
+        return np.array([0.0, 0.0, self._heave(launcher, self._t_go)[0]])
 
     def _axis_reference(self, launcher, u_ref):
         """The moving docking axis as a TrackReference for the CB (the nose on the axis)."""
-        o, o1, o2, o3 = self._heave_frame(launcher, u_ref)
-        mean = (self.predict(launcher, 0.0, heave=False)
-                - self._nose_shift(launcher, u_ref, self._current, heave=False)[0])
+        point = (self.predict(launcher, 0.0, heave=False) + self._heave_aim(launcher)
+                 - self._nose_shift(launcher, u_ref, self._current))
         drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
-        return TrackReference(u_ref, tuple(mean + o), launcher.psi, 0.0, 0.0, 0.0,
-                              tuple(drift + o1), tuple(o2), tuple(o3))
+        return TrackReference(u_ref, tuple(point), launcher.psi, 0.0, 0.0, 0.0, tuple(drift))
 
     # -- the step -----------------------------------------------------------------
     def reference(self, y, launcher, h, current=(0.0, 0.0, 0.0)):
@@ -655,7 +628,7 @@ class DockingGuidance:
                 # the axis is flown on while stage 1 is planned
                 self._enter_stage1(pos, vel, launcher, hold=("axis", self._u_dock))
         elif phase == Phase.STAGE1:
-            if self.follower.passed_end(pos - self._heave_frame(launcher, self._u_dock)[0]):
+            if self.follower.passed_end(pos - self._heave_aim(launcher)):
                 self.log.phase = Phase.STAGE2
         elif phase in (Phase.HOMING, Phase.RETRY) and self.follower.passed_end(pos):
             self.log.phase, self.follower = Phase.RUN_IN, None
@@ -707,12 +680,11 @@ class DockingGuidance:
             ref, dist, _ = self.follower.reference(pos, max(speed, 0.5), p.u_home)
             return ref, dist
         if phase == Phase.STAGE1:
-            # the docking path is flown in the heaving frame, so that the
-            # vehicle already follows the heave when stage 2 takes over
-            o, o1, o2, o3 = self._heave_frame(launcher, self._u_dock)
+            # the docking path, planned about the mean depth, with the heave it aims at
+            # added: as stage 2 flies the axis, so the handover has no jump
+            o = self._heave_aim(launcher)
             ref, dist, _ = self.follower.reference(pos - o, max(speed, 0.5), self._u_dock)
-            return replace(ref, point=tuple(np.asarray(ref.point) + o), velocity=tuple(o1),
-                           acceleration=tuple(o2), jerk=tuple(o3)), dist
+            return replace(ref, point=tuple(np.asarray(ref.point) + o)), dist
         # the run-in, stage 2 and docked: the docking axis through the moving docking point.
         # There is no cage contact model: once docked the vehicle keeps flying the axis
         # line at the docking speed (REMUS has no trim below ~1 m/s)
