@@ -1,9 +1,12 @@
 # analysis.py - python-control checks of the sliding dynamics (paper eqs. 3.5-3.13)
 """Linearisation, regular form, stability and robustness bounds of the SMC design.
 
-Every check works on the same numbers the controller FMU uses: the plant's
-model code linearised by ``control.nlsys(...).linearize`` and the controller's
-own surfaces (``auvdock_smc``).  The report has, per mode:
+The controller designs on its own identified model (``auvdock_smc.design_model``);
+the plant is a different model.  Every check works on the same numbers the
+controller FMU uses: its design model linearised by ``control.nlsys(...).linearize``
+and its own surfaces (``auvdock_smc``); the plant's model code, linearised the
+same way at its own trim, is the truth the design is checked against.  The
+report declares the mismatch between the two and has, per mode:
 
 * the regular form (eq. 3.5) and the eigenvalues of A11_bar (eq. 3.9),
   continuous and for the closed loop in the boundary layer;
@@ -11,11 +14,15 @@ own surfaces (``auvdock_smc``).  The report has, per mode:
   Jacobi coupling and the actuator lags, |z| < 1;
 * the Lyapunov solution P1 A11_bar + A11_bar^T P1 = -Q1 (``control.lyap``),
   the admissible unmatched uncertainty of eq. 3.13 and the declared one;
-* the minimum switching gain of eq. 3.12 for the declared uncertainty set;
+* the mismatch of the design model: the largest entry of A_plant - A_design
+  and B_plant - B_design of the mode, relative to the plant's;
+* the minimum switching gain of eq. 3.12 for the declared uncertainty set: the
+  plant against the design model, at nominal and at every corner of the
+  +-uncertainty box on the plant's coefficient groups;
 
 and, for the whole loop, the spectral radius of the linearised closed loop of
 the implemented controller (its integrals and actuator estimate included) with
-the ZOH-discretised 16-state plant.
+the ZOH-discretised 16-state plant, at the plant's trim.
 """
 import copy
 import itertools
@@ -24,18 +31,20 @@ import control as ct
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
+from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
 from auvdock_plant.trim import trim_at_speed
 from auvdock_smc.design import MODES, RIGID_STATES, mode_model, regular_form, with_integral
+from auvdock_smc.design_model import load_design_model
 from auvdock_smc.parameters import DEFAULT_GAINS
 from auvdock_smc.sliding_mode import (LineReference, SlidingModeController,
                                       actuators_from_controls)
 
-__all__ = ["linearize_plant", "mode_closed_loop", "discrete_closed_loop", "lyapunov_bound",
+__all__ = ["linearize_plant", "linearize_design", "mode_mismatch", "mode_closed_loop", "discrete_closed_loop", "lyapunov_bound",
            "switching_gain_bound", "implemented_loop_radius", "sliding_mode_report"]
 
 _INPUTS = ("n", "delta_s", "delta_r", "delta_rol")
 _GROUPS = ("added_mass", "damping", "lift", "thrust")
-# Actuator time constants [s] per control input, from the plant parameters.
+# Actuator time constants [s] per control input, from the design model's servos.
 _LAG = {"n": "T_prop", "delta_s": "T_fin", "delta_r": "T_fin", "delta_rol": "T_fin"}
 
 
@@ -57,11 +66,31 @@ def linearize_plant(model=None, u0=2.0):
         act = actuators_from_controls(u)
         return state_derivative(t, np.r_[x, act], np.r_[act, 0.0, 0.0, 0.0], model)[:12]
 
-    plant = ct.nlsys(updfcn, None, states=list(RIGID_STATES), inputs=list(_INPUTS),
-                     outputs=list(RIGID_STATES), name="remus100")
+    return _linearize_rigid(updfcn, trim, "remus100"), trim
+
+
+def linearize_design(design=None, u0=2.0):
+    """The same linearisation of the controller's design model, at its own trim.
+
+    Returns
+    -------
+    sys : control.StateSpace
+    trim : DesignTrim
+    """
+    design = design or load_design_model()
+    trim = design.trim_at_speed(u0)
+
+    def updfcn(t, x, u, params):
+        return design.rigid_body_rates(x, actuators_from_controls(u))
+    return _linearize_rigid(updfcn, trim, "design_model"), trim
+
+
+def _linearize_rigid(updfcn, trim, name):
+    sys = ct.nlsys(updfcn, None, states=list(RIGID_STATES), inputs=list(_INPUTS),
+                   outputs=list(RIGID_STATES), name=name)
     x0 = trim.state()[:12]
     c0 = [trim.n, 2.0 * trim.delta_s, trim.delta_r, 0.0]
-    return plant.linearize(x0, c0), trim
+    return sys.linearize(x0, c0)
 
 
 def _mode_ss(sys_full, mode, integral):
@@ -119,19 +148,26 @@ def lyapunov_bound(A11_bar, Q1=None):
 
 
 def _perturbed_modes(mode, integral, trim, scale):
-    """Mode (A, B) of every corner of the +-scale uncertainty box, at the nominal trim."""
+    """Mode (A, B) of the nominal plant and of every corner of its +-scale uncertainty box,
+    each linearised at the nominal plant's trim."""
     out = []
-    for corner in itertools.product((1 - scale, 1 + scale), repeat=len(_GROUPS)):
+    corners = [(1.0,) * len(_GROUPS)] + list(itertools.product((1 - scale, 1 + scale),
+                                                               repeat=len(_GROUPS)))
+    for corner in corners:
         model = PlantModel.from_parameters(**dict(zip(_GROUPS, corner)))
 
-        def f(x, u, model=model):
+        def updfcn(t, x, u, params, model=model):
             act = actuators_from_controls(u)
             return state_derivative(0.0, np.r_[x, act], np.r_[act, 0.0, 0.0, 0.0], model)[:12]
-        plant = ct.nlsys(lambda t, x, u, params, f=f: f(x, u), None, states=12, inputs=4)
-        lin = plant.linearize(trim.state()[:12], [trim.n, 2 * trim.delta_s, trim.delta_r, 0.0])
-        sys_m = _mode_ss(lin, mode, integral)
+        sys_m = _mode_ss(_linearize_rigid(updfcn, trim, "corner"), mode, integral)
         out.append((corner, np.asarray(sys_m.A), np.asarray(sys_m.B)))
     return out
+
+
+def mode_mismatch(A_design, B_design, A_plant, B_plant):
+    """The design model's error in one mode: max |A_p - A_d| / max |A_p|, and the same for B."""
+    return (float(np.abs(A_plant - A_design).max() / np.abs(A_plant).max()),
+            float(np.abs(B_plant - B_design).max() / np.abs(B_plant).max()))
 
 
 def switching_gain_bound(surface, A, B, perturbed, K, envelope):
@@ -155,19 +191,23 @@ def switching_gain_bound(surface, A, B, perturbed, K, envelope):
     return worst
 
 
-def implemented_loop_radius(controller=None, model=None, h=0.1):
+def implemented_loop_radius(controller=None, model=None, h=0.1, settle=120.0):
     """Spectral radius of the linearised loop of the *implemented* controller and the plant.
 
-    The controller is linearised by finite differences of its own ``update``
-    about its equilibrium at the trim (its integrals and its actuator
-    estimate are states); the 16-state plant (actuator lags and rate limits
-    inactive at trim) is discretised by ZOH.  The plant's X (north position)
-    is not controlled, which leaves one eigenvalue at exactly 1; it is left out.
+    The equilibrium is the closed loop's own: the controller and the plant
+    are flown together from the plant's trim on a straight line until both
+    settle (the model-error estimate takes up the design model's error, which
+    a controller fed a frozen state would integrate without end).  About it,
+    the controller is linearised by finite differences of its own ``update``
+    (its integrals, its actuator estimate and its model-error estimate are
+    states), and the 16-state plant (actuator lags and rate limits inactive)
+    is discretised by ZOH.  The plant's X (north position) is not controlled,
+    which leaves one eigenvalue at exactly 1; it is left out.
     """
     ctrl = controller or SlidingModeController()
-    model = model or ctrl.model
-    x0 = ctrl.trim.state(Z=10.0)
-    ref = LineReference(ctrl.trim.u, x0[7], x0[8])
+    model = model or PlantModel.from_parameters()
+    x0 = trim_at_speed(ctrl.gains.u_design, model).state(Z=10.0)
+    ref = LineReference(x0[0], x0[7], x0[8])
     ints = [m.name for m in MODES if ctrl.gains.mode(m.name).integral]
 
     # its states: the integrals, the actuator estimate, the command being applied and,
@@ -188,8 +228,12 @@ def implemented_loop_radius(controller=None, model=None, h=0.1):
         c.applied = z[-4:].copy()
 
     base = copy.deepcopy(ctrl)
-    for _ in range(200):          # settle the controller's own states at the trim
+    base.reset(x0[12:16])
+    for _ in range(int(settle / h)):     # the closed loop, one step of delay (Jacobi)
+        applied = base.applied.copy()
         base.update(x0[:12], ref, h)
+        x0 = integrate_fixed(lambda t, x: state_derivative(t, x, np.r_[applied, 0, 0, 0], model),
+                             0.0, x0, h, DEFAULT_SUB_STEP)
     z0 = get_z(base)
 
     def F(z, y):
@@ -223,10 +267,15 @@ _ENVELOPE = {"u": 0.1, "q": 0.2, "theta": 0.2, "Z": 1.0, "r": 0.2, "psi": 0.3, "
 def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
     """Per-mode design and stability report as a JSON-ready dict; ``passed`` sums it up."""
     model = PlantModel.from_parameters()
-    sys_full, trim = linearize_plant(model, gains.u_design)
-    ctrl = SlidingModeController(gains, model)
+    design = load_design_model()
+    sys_full, trim = linearize_design(design, gains.u_design)
+    plant_sys, plant_trim = linearize_plant(model, gains.u_design)
+    ctrl = SlidingModeController(gains, design)
     report = {"design_speed_mps": gains.u_design, "step_s": h, "uncertainty": uncertainty,
+              "design_model": design.source,
               "trim": {"n_rps": trim.n, "theta_rad": trim.theta, "delta_s_rad": 2 * trim.delta_s},
+              "plant_trim": {"n_rps": plant_trim.n, "theta_rad": plant_trim.theta,
+                             "delta_s_rad": 2 * plant_trim.delta_s},
               "modes": {}}
     ok = True
     for mode in MODES:
@@ -240,7 +289,7 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
         cl, K = mode_closed_loop(sys_m, S, k)
         ev_sliding = np.linalg.eigvals(surf.A11_bar) if surf.A11_bar.size else np.array([])
         ev_cl = np.asarray(cl.poles())
-        T_act = getattr(model.p, _LAG[mode.input])
+        T_act = getattr(design.servo, _LAG[mode.input])
         rho = discrete_closed_loop(sys_m, K, h, T_act)
         rho_no_delay = discrete_closed_loop(sys_m, K, h, T_act, delay_steps=0)
         entry = {
@@ -260,7 +309,8 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
                   "discrete_stable": bool(rho < 1.0)}
         if surf.A11_bar.size:
             eta, P1 = lyapunov_bound(surf.A11_bar)
-            perturbed = _perturbed_modes(mode, mg.integral, trim, uncertainty)
+            perturbed = _perturbed_modes(mode, mg.integral, plant_trim, uncertainty)
+            mis_A, mis_B = mode_mismatch(A, B, perturbed[0][1], perturbed[0][2])
             S1, S2 = surf.S1, surf.S2
             Kx = np.linalg.solve(S2, S1)
             # unmatched error on the surface: f_u = (dA11 - dA12 S2^-1 S1) x1, in regular form
@@ -272,7 +322,8 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
             env = np.array([_ENVELOPE.get(s, 1.0) for s in mode.states]
                            + ([1.0] if mg.integral else []))
             r_min = switching_gain_bound(surf, A, B, perturbed, K, env)
-            entry.update(lyapunov_eta=float(eta), lyapunov_P1=P1.tolist(),
+            entry.update(design_mismatch_A=mis_A, design_mismatch_B=mis_B,
+                         lyapunov_eta=float(eta), lyapunov_P1=P1.tolist(),
                          unmatched_uncertainty_declared=float(declared),
                          switching_gain_r=mg.r, switching_gain_min=float(r_min))
             checks.update(unmatched_within_bound=bool(declared < eta),
@@ -289,7 +340,8 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
 def format_report(report):
     """The report as text, one block per mode."""
     lines = [f"SMC design at u = {report['design_speed_mps']} m/s, step {report['step_s']} s, "
-             f"uncertainty +-{100 * report['uncertainty']:.0f} %"]
+             f"on the design model ({report['design_model']}); checked against the plant, "
+             f"nominal and +-{100 * report['uncertainty']:.0f} % on its coefficient groups"]
     for name, m in report["modes"].items():
         lines.append(f"\n[{name}] states {m['states']}, input {m['input']}")
         lines.append(f"  S = {np.round(m['S'], 4).tolist()}   T_r B = {np.round(m['Tr_B'], 4).tolist()}")
@@ -299,6 +351,8 @@ def format_report(report):
                      f"{m['discrete_spectral_radius']:.4f} with delay, "
                      f"{m['discrete_spectral_radius_no_delay']:.4f} without")
         if "lyapunov_eta" in m:
+            lines.append(f"  design model against the plant: A off by {100 * m['design_mismatch_A']:.0f} %, "
+                         f"B by {100 * m['design_mismatch_B']:.0f} % (largest entry)")
             lines.append(f"  eq. 3.13: eta = {m['lyapunov_eta']:.4f}, declared unmatched "
                          f"{m['unmatched_uncertainty_declared']:.4f}")
             lines.append(f"  eq. 3.12: r = {m['switching_gain_r']:.3f} >= r_min = "

@@ -1,5 +1,5 @@
 # cli.py - the auvdock command line: argparse and dispatch to the library
-"""auvdock build | run | campaign | analyse | paths | validate."""
+"""auvdock build | run | campaign | analyse | identify | paths | validate."""
 import argparse
 import json
 from pathlib import Path
@@ -183,6 +183,20 @@ def _cmd_analyse(args):
     return 0 if report["passed"] else 1
 
 
+def _cmd_identify(args):
+    import tempfile
+    from .identification import TrialSettings, identify
+    from .scenarios import build_all
+    with tempfile.TemporaryDirectory(prefix="auvdock_ident_") as tmp:
+        plant = Path(args.plant) if args.plant else build_all(tmp, fmus=["AuvPlant"], scenarios=[])["AuvPlant"]
+        report = identify(plant, args.out, TrialSettings(seed=args.seed))
+    for dof in ("u", "v", "w", "p", "q", "r"):
+        print(f"{dof}: R^2 {report[dof]['r2']:.4f} (fit), {report['held_out']['r2'][dof]:.4f} (held out)")
+    print(f"servos: {report['servo']}")
+    print(f"wrote {args.out}")
+    return 0
+
+
 def _cmd_paths(args):
     from .planning import planning_report
     rows, files = planning_report(args.out)
@@ -269,6 +283,13 @@ def main(argv=None):
     a.add_argument("--set", metavar="MODE.ATTR=VALUE", type=_gain_override, action="append",
                    default=[], help="override a gain, e.g. dive.poles=-0.3,-0.4,-0.5 or roll.lam=3")
     a.set_defaults(fn=_cmd_analyse)
+    i = sub.add_parser("identify", help="identify the SMC's design model from trials of the plant FMU "
+                                        "and write its coefficient module")
+    i.add_argument("--out", required=True,
+                   help="module to write (the shipped one is fmus/smc_controller/design_coefficients.py)")
+    i.add_argument("--plant", help="AuvPlant.fmu to fly (default: build one)")
+    i.add_argument("--seed", type=int, default=1, help="seed of the trial programme (default 1)")
+    i.set_defaults(fn=_cmd_identify)
     pa = sub.add_parser("paths", help="homing-path figures (paper Figs. 3, 4, 13) and SQP vs Dubins")
     pa.add_argument("--out", default="out/paths", help="output folder (default: out/paths)")
     pa.set_defaults(fn=_cmd_paths)

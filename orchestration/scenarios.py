@@ -37,7 +37,7 @@ FMUS = {
     "AuvPlant": FmuSpec("AuvPlant", "auvdock_plant", "auvdock_plant_fmu.py",
                         ("auvdock_plant", "auvdock_fmu_base")),
     "SmcController": FmuSpec("SmcController", "auvdock_smc", "auvdock_smc_fmu.py",
-                             ("auvdock_smc", "auvdock_plant", "auvdock_fmu_base")),
+                             ("auvdock_smc", "auvdock_fmu_base")),
     "Launcher": FmuSpec("Launcher", "auvdock_launcher", "auvdock_launcher_fmu.py",
                         ("auvdock_launcher", "auvdock_fmu_base")),
 }
@@ -285,11 +285,11 @@ def build_all(out_dir, fmus=None, scenarios=None):
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     built = {}
-    for name in fmus or FMUS:
+    for name in FMUS if fmus is None else fmus:
         spec = FMUS[name]
         built[name] = build_fmu(spec.script_path(), spec.bundles, out_dir,
                                 canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-    for name in scenarios or SCENARIOS:
+    for name in SCENARIOS if scenarios is None else scenarios:
         sc = SCENARIOS[name]
         system = sc.make_system(built)
         system.stop_time = sc.stop_time
@@ -349,7 +349,7 @@ def _docking_campaign_config(s):
     nominal values (no current, no wave, the paper's heave, nominal plant).
     """
     from auvdock_plant.dynamics import STATE_NAMES
-    from auvdock_plant.kinematics import rotation_zyx
+    from auvdock_fmu_base.kinematics import rotation_zyx
     from auvdock_plant.trim import trim_at_speed
     rad = lambda k, d=0.0: math.radians(s.get(k, d))  # noqa: E731
     T = s.get("heave_period", 7.0)

@@ -85,7 +85,7 @@ def test_straight_run_at_trim_stays_straight_and_level(built):
     assert np.degrees(np.abs(res["plant.phi"] - tp.phi)).max() < 1e-3
     assert np.degrees(np.abs(res["plant.theta"] - tp.theta)).max() < 1e-3
     # the whole track lies on the straight line of the initial NED velocity R(Theta) nu
-    from auvdock_plant.kinematics import rotation_zyx
+    from auvdock_fmu_base.kinematics import rotation_zyx
     vel = rotation_zyx(tp.phi, tp.theta, 0.0) @ [tp.u, tp.v, tp.w]
     track = np.c_[res["plant.X"], res["plant.Y"], res["plant.Z"] - 20.0]
     assert np.abs(track - np.outer(res.time, vel)).max() < 1e-3

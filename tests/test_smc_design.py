@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from auvdock.analysis import linearize_plant, lyapunov_bound, sliding_mode_report
+from auvdock.analysis import linearize_design, lyapunov_bound, sliding_mode_report
 from auvdock_smc.design import MODES, mode_model, regular_form, sliding_surface, with_integral
 from auvdock_smc.parameters import DEFAULT_GAINS
 from auvdock_smc.sliding_mode import SlidingModeController
@@ -47,7 +47,7 @@ def test_surface_places_the_sliding_poles():
 
 
 def test_python_control_linearisation_matches_the_controllers(ctrl):
-    sys_full, _ = linearize_plant(ctrl.model, DEFAULT_GAINS.u_design)
+    sys_full, _ = linearize_design(ctrl.model, DEFAULT_GAINS.u_design)
     # two finite-difference schemes with different steps: they agree to O(step)
     np.testing.assert_allclose(np.asarray(sys_full.A), ctrl.A, atol=1e-4)
     np.testing.assert_allclose(np.asarray(sys_full.B), ctrl.B, atol=1e-4)
@@ -129,18 +129,19 @@ def test_model_error_estimate_converges_on_a_constant_error():
 
 def test_fin_commands_stay_within_the_stall_of_the_local_flow(ctrl):
     """The rudder bounds are the rudder's local flow angle +- (stall + margin), clipped at
-    +-30 deg; the stern planes' likewise from theirs (flow angles as in the plant's fin model)."""
+    +-30 deg; the stern planes' likewise from theirs (flow angles at the fin post)."""
     import math as m
-    g, p = ctrl.gains, ctrl.model.p
+    from auvdock_fmu_base.vehicle import FIN_POST_X
+    g = ctrl.gains
     y = np.r_[2.0, 0.3, -0.1, 0.0, 0.05, -0.3, np.zeros(6)]
     (lo_r, hi_r), (lo_s, hi_s) = ctrl.fin_limits(y, (0.0, 0.0, 0.0))
-    reach = p.fin_stall + g.stall_margin
-    a_r = m.atan2(0.3 - 0.3 * p.x_fin, 2.0)
-    a_s = -m.atan2(-0.1 - 0.05 * p.x_fin, 2.0)
+    reach = g.fin_stall + g.stall_margin
+    a_r = m.atan2(0.3 - 0.3 * FIN_POST_X, 2.0)
+    a_s = -m.atan2(-0.1 - 0.05 * FIN_POST_X, 2.0)
     assert (lo_r, hi_r) == pytest.approx((max(-g.fin_max, a_r - reach), min(g.fin_max, a_r + reach)))
     assert (lo_s, hi_s) == pytest.approx((max(-g.fin_max, a_s - reach), min(g.fin_max, a_s + reach)))
     # the flow is through the water: a cross current moves the rudder's window
     (lo_c, hi_c), _ = ctrl.fin_limits(y, (0.0, 0.3, 0.0))     # psi = 0: body y is east
-    centre = m.atan2(-0.3 * p.x_fin, 2.0)                     # v through the water is 0
+    centre = m.atan2(-0.3 * FIN_POST_X, 2.0)                     # v through the water is 0
     assert centre + reach < g.fin_max                         # the window is not clipped here
     assert (lo_c, hi_c) == pytest.approx((centre - reach, centre + reach), abs=1e-12)

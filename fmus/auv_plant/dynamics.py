@@ -33,7 +33,7 @@ from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
 from .actuators import actuator_rates
 from .hydrodynamics import (body_lift, fin_forces, linear_damping_at_rest,
                             propeller_forces, quadratic_drag)
-from .kinematics import rotation_zyx_rows
+from auvdock_fmu_base.kinematics import rotation_zyx_rows
 from .parameters import REMUS100, with_uncertainty
 from .rigid_body import (added_mass_matrix, coriolis_forces, restoring_forces,
                          rigid_body_mass_matrix)

@@ -35,6 +35,8 @@ Decisions on the conflicts between copies (see ``shared/notes/remus_prestero.md`
 from dataclasses import dataclass, replace
 import math
 
+from auvdock_fmu_base.vehicle import FIN_POST_X
+
 __all__ = ["RemusParameters", "REMUS100", "with_uncertainty"]
 
 DEG = math.pi / 180.0
@@ -113,7 +115,7 @@ class RemusParameters:
     # term: Y_uvf = -9.64, Y_urf = -x_fin*9.64 = 6.15, N_uuδr = x_fin*9.64,
     # N_urf = -3.93.  Each of the four fins carries half of its pair's lift.
     fin_lift_per_pair: float = 9.64   # [kg/(m rad)]
-    x_fin: float = -6.38e-1           # fin post wrt CB [m]; [T] Tab 2.2
+    x_fin: float = FIN_POST_X         # fin post wrt CB [m]; [T] Tab 2.2 (auvdock_fmu_base.vehicle)
     # [ADAPT] Lateral arm of each fin's centre of pressure: hull radius at the
     # fin post (Myring tail, 0.046 m) plus half the span (0.0857/2 m).  The
     # same 0.088 m is what Prestero's K_p|p| implies for r_mean (Eq 4.11).

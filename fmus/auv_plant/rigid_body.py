@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from .kinematics import skew
+from auvdock_fmu_base.kinematics import skew
 
 __all__ = ["rigid_body_mass_matrix", "added_mass_matrix", "coriolis_matrix",
            "coriolis_forces", "restoring_forces"]

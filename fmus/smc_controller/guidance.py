@@ -52,6 +52,7 @@ import math
 import numpy as np
 
 from auvdock_fmu_base.signals import Phase
+from auvdock_fmu_base.kinematics import rotation_zyx
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
 from .docking_judgement import docking_possible
@@ -562,7 +563,6 @@ class DockingGuidance:
         current : array_like, shape (3,)
             Water velocity at the vehicle [m/s, NED].
         """
-        from auvdock_plant.kinematics import rotation_zyx
         self._observe(launcher, h)
         R = rotation_zyx(y[9], y[10], y[11])
         pos, vel = np.asarray(y[6:9], float), R @ np.asarray(y[0:3], float)

@@ -8,9 +8,11 @@ of s).  Inside the layer the switching term is linear, r s / phi, so the
 reaching dynamics there are s_dot = -(lam + r/phi) s.
 
 How the numbers were chosen:
-* r is 1.2 x the eq. 3.12 minimum for +-20 % on the added-mass, damping,
-  lift and thrust groups over the lane-change envelope (``auvdock analyse``
-  computes it: surge 0.09, dive 0.90, steer 1.09, roll 0.68);
+* r is 1.2 x the eq. 3.12 minimum (surge 1.3 x) for the plant against the
+  controller's identified design model, nominal and +-20 % on its added-mass,
+  damping, lift and thrust groups, over the lane-change envelope
+  (``auvdock analyse`` computes it: surge 0.092, dive 1.18, steer 1.14, roll
+  0.77; against the plant's own model they were 0.09, 0.90, 1.09, 0.68);
 * phi then follows from the layer gain r/phi, which sets the loop bandwidth
   lam + r/phi: 1.4 (surge, under the 1 s propeller lag), 3 (dive, steer) and
   4 1/s (roll).  At 10 Hz with one step of delay the discrete loops keep
@@ -45,12 +47,12 @@ class SmcGains:
     # Poles about 3 s: a 2 m depth change in about 15 s, well inside the
     # +-30 deg planes; the integral (slowest pole) removes the steady offset a
     # wrong buoyancy, lift or added mass would leave inside the boundary layer.
-    dive: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.1, 0.733, True)
+    dive: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.42, 0.947, True)
     # Steer: s = r + S_chi (chi - chi_d) + S_Y e_Y + S_zeta int(e_Y) [rad/s], chi the course.
-    steer: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.3, 0.867, True)
+    steer: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.37, 0.913, True)
     # Roll: s = p + S_phi phi [rad/s]; the roll mode must be faster than the
     # others, it keeps the dive and steer modes decoupled.
-    roll: ModeGains = ModeGains((-1.0,), 2.0, 0.85, 0.425)
+    roll: ModeGains = ModeGains((-1.0,), 2.0, 0.93, 0.465)
     # Cross-track errors enter the surfaces clipped to +-e_max: beyond it the
     # vehicle approaches its line at a fixed angle (about atan(S_Y e_max /
     # S_psi)), which keeps the commands out of long saturation.
@@ -70,6 +72,9 @@ class SmcGains:
     # adds no lift, but a fin driven to 30 deg takes the servo's slew time to
     # come back through the useless range when the turn must be reversed
     stall_margin: float = math.radians(3.0)            # [rad]
+    # The stall angle the autopilot assumes: the fins stall at an effective angle
+    # of attack above about 12 deg (Prestero 2001, sec. 9.5, tank tests)
+    fin_stall: float = math.radians(12.0)              # [rad]
     # Time constant of the estimate of the design model's error in the body
     # accelerations (None: no estimate), see sliding_mode.ModelErrorEstimator
     model_error_tau: float = 0.3         # [s]

@@ -6,10 +6,12 @@ control makes
 
     s_dot = -lam s - r sat(s / phi)                          (eq. 3.11, Phi = -lam)
 
-using the *nominal nonlinear plant model* for the known terms: the rates
-nu_dot(x, delta) come from the plant's own ``state_derivative`` at the
-measured state and the estimated actuator positions, and the control
-effectiveness from the linearised B scaled with u^2 (fin lift goes with u^2).
+using the autopilot's *design model* for the known terms: the rates
+nu_dot(x, delta) come from its identified manoeuvring model
+(:mod:`auvdock_smc.design_model`, no plant code) at the measured state and
+the estimated actuator positions, corrected by the estimate of that model's
+error (:class:`ModelErrorEstimator`), and the control effectiveness from the
+linearised B scaled with u^2 (fin lift goes with u^2).
 This is eq. 3.11 written in the mode's original coordinates: since T_r is
 orthogonal, S2 B2 = S B and A_s1 x1 + A_ss s + S2 f_m + S1 f_u = S x_dot.
 The three fin modes share one 3x3 solve, so their cross-couplings in the
@@ -34,15 +36,12 @@ import math
 
 import numpy as np
 
-from auvdock_plant.actuators import actuator_rates
-from auvdock_plant.dynamics import PlantModel, state_derivative
-from auvdock_plant.hydrodynamics import propeller_forces, propeller_speed_for_thrust
-from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
-from auvdock_plant.kinematics import rotation_zyx, ssa
-from auvdock_plant.trim import trim_at_speed
+from auvdock_fmu_base.kinematics import rotation_zyx, ssa
+from auvdock_fmu_base.vehicle import FIN_POST_X
 
 from .design import (CONTROL_INPUTS, MODES, linearize, mode_model,
                      sliding_surface, with_integral)
+from .design_model import load_design_model
 from .parameters import DEFAULT_GAINS
 
 __all__ = ["TrackReference", "LineReference", "SlidingModeController", "ModelErrorEstimator",
@@ -60,18 +59,14 @@ def actuators_from_controls(c):
 
 
 def rigid_body_linearization(model, trim):
-    """A (12x12), B (12x4) of the rigid-body plant at a trim, inputs [n, delta_s, delta_r, delta_rol].
+    """A (12x12), B (12x4) of the design model at a trim, inputs [n, delta_s, delta_r, delta_rol].
 
     The actuators are taken at their commanded positions (the lags are left
     out of the design and checked in the analysis).
     """
     x0 = trim.state()[:12]
     c0 = np.array([trim.n, 2.0 * trim.delta_s, trim.delta_r, 0.0])
-
-    def f(x, c):
-        act = actuators_from_controls(c)
-        return state_derivative(0.0, np.r_[x, act], np.r_[act, 0.0, 0.0, 0.0], model)[:12]
-    return linearize(f, x0, c0)
+    return linearize(lambda x, c: model.rigid_body_rates(x, actuators_from_controls(c)), x0, c0)
 
 
 @dataclass(frozen=True)
@@ -153,15 +148,15 @@ class SlidingModeController:
     Parameters
     ----------
     gains : SmcGains
-    model : PlantModel, optional
-        The nominal model used for the equivalent control and the design
-        (default: nominal REMUS 100).
+    model : DesignModel, optional
+        The model used for the equivalent control and the design (default:
+        the identified one the controller ships, ``load_design_model()``).
     """
 
     def __init__(self, gains=DEFAULT_GAINS, model=None):
         self.gains = gains
-        self.model = model or PlantModel.from_parameters()
-        self.trim = trim_at_speed(gains.u_design, self.model)
+        self.model = model or load_design_model()
+        self.trim = self.model.trim_at_speed(gains.u_design)
         self.A, self.B = rigid_body_linearization(self.model, self.trim)
         self.surfaces = {}
         for mode in MODES:
@@ -203,11 +198,8 @@ class SlidingModeController:
         self.model_error = None if tau is None else ModelErrorEstimator(tau)
 
     def _propagate(self, h):
-        # the plant's own servo model, run on the command it is being given,
-        # at the plant's default RK4 sub-step
-        def f(t, a):
-            return np.array(actuator_rates(self.model.p, self.applied, a))
-        self.actuators = integrate_fixed(f, 0.0, self.actuators, h, DEFAULT_SUB_STEP)
+        # the design model's servos, run on the command they are being given
+        self.actuators = self.model.servo.advance(self.applied, self.actuators, h)
 
     def errors(self, y, ref):
         """Per mode: the error vector e (ordered as the mode's states, plus the
@@ -301,12 +293,12 @@ class SlidingModeController:
         """Command bounds of the rudder and of each stern plane [rad]: +-fin_max, narrowed to
         the deflections within fin_stall + stall_margin of the fin's local flow angle.
 
-        The flow angles are the model's (see ``auvdock_plant.hydrodynamics``):
-        rudder alpha_e = delta_r - atan2(v + r x_fin, u), stern plane
-        alpha_e = delta_s + atan2(w - q x_fin, u), through the water, with the
-        roll-rate terms of the individual fins left out.
+        The flow angles at the fin post x_fin: rudder alpha_e = delta_r -
+        atan2(v + r x_fin, u), stern plane alpha_e = delta_s + atan2(w - q x_fin,
+        u), through the water, with the roll-rate terms of the individual fins
+        left out.
         """
-        g, p = self.gains, self.model.p
+        g = self.gains
         fmax = g.fin_max
         if g.stall_margin is None:
             return (-fmax, fmax), (-fmax, fmax)
@@ -314,12 +306,12 @@ class SlidingModeController:
         u, v, w = np.asarray(y[0:3]) - rotation_zyx(y[9], y[10], y[11]).T @ np.asarray(current, float)
         q, r = y[4], y[5]
         u = max(u, 0.1)
-        reach = p.fin_stall + g.stall_margin
+        reach = g.fin_stall + g.stall_margin
 
         def bounds(centre):
             lo, hi = max(-fmax, centre - reach), min(fmax, centre + reach)
             return (lo, hi) if lo < hi else (-fmax, fmax)
-        return (bounds(math.atan2(v + r * p.x_fin, u)), bounds(-math.atan2(w - q * p.x_fin, u)))
+        return (bounds(math.atan2(v + r * FIN_POST_X, u)), bounds(-math.atan2(w - q * FIN_POST_X, u)))
 
     def update(self, y, ref, h, current=(0.0, 0.0, 0.0), current_rate=(0.0, 0.0, 0.0)):
         """One control step from the measured state y at t_k; returns (commands, s).
@@ -330,14 +322,13 @@ class SlidingModeController:
         is advanced on that assumption.  ``current`` is the measured ocean
         current [m/s, NED] (e.g. from a DVL); the model's hydrodynamics use the
         velocity relative to it.  ``current_rate`` is its rate [m/s^2, NED]:
-        in a wave the water accelerates, and the model's added-mass and
-        Froude-Krylov forces carry the vehicle with it.
+        in a wave the water accelerates and carries the vehicle with it.
         """
         y = np.asarray(y, dtype=float)
         c = np.r_[np.asarray(current, dtype=float), np.asarray(current_rate, dtype=float)]
-        g, p = self.gains, self.model.p
+        g, model = self.gains, self.model
         act = self.actuators
-        nu_dot = state_derivative(0.0, np.r_[y, act], np.r_[act, c], self.model)[:6]
+        nu_dot = model.accelerations(y[0:6], y[6:12], act, c[:3], c[3:])
         d = np.zeros(6) if self.model_error is None else self.model_error.update(y[0:6], nu_dot, h)
         nu_dot = nu_dot + d
         err = self.errors(y, ref)
@@ -363,17 +354,16 @@ class SlidingModeController:
         dr = act[1] + d_r
 
         # surge, after the fins so that their drag at the new angles is known:
-        # u_dot = u_dot0 + M^-1_00 (X_T(n) - X_T(n_est)), solved for n; then the
+        # u_dot = u_dot0 + a_T(n) - a_T(n_est), solved for n; then the
         # known first-order propeller lag T_prop is sped up to T_prop_closed by a
         # lead on the command (bounded by the +-20 rps limit and the rate limit)
         act_new = act.copy()
         act_new[1:] = (dr, 0.5 * (ds + drol), 0.5 * (ds - drol))
-        u_dot0 = state_derivative(0.0, np.r_[y, act_new], np.r_[act_new, c], self.model)[0] + d[0]
-        X_est = propeller_forces(p, act[0], u)[0]
-        X_new = X_est + (s_dot_des["surge"] - s_dot_free["surge"] + nu_dot[0] - u_dot0) \
-            / self.model.M_inv[0, 0]
-        n_req = propeller_speed_for_thrust(p, X_new, u)
-        lead = (1.0 - math.exp(-h / g.T_prop_closed)) / (1.0 - math.exp(-h / p.T_prop))
+        u_dot0 = model.accelerations(y[0:6], y[6:12], act_new, c[:3], c[3:])[0] + d[0]
+        a_new = model.thrust_acceleration(act[0], u) \
+            + s_dot_des["surge"] - s_dot_free["surge"] + nu_dot[0] - u_dot0
+        n_req = model.propeller_speed_for_acceleration(a_new, u)
+        lead = (1.0 - math.exp(-h / g.T_prop_closed)) / (1.0 - math.exp(-h / model.servo.T_prop))
         n_cmd = act[0] + lead * (n_req - act[0])
 
         # limits: the stern-plane sum (depth) has priority over the difference (roll)

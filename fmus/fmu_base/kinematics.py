@@ -1,4 +1,4 @@
-# kinematics.py - Euler-angle kinematics in NED (Fossen 2021, ch. 2)
+# kinematics.py - Euler-angle kinematics in NED (Fossen 2021, ch. 2), shared by every FMU
 """Rotation and attitude-rate transforms for ZYX Euler angles (phi, theta, psi)."""
 import math
 
