@@ -72,8 +72,8 @@ def test_servo_lags_are_identified(trials):
 def test_the_mismatch_is_real_and_declared():
     """The design model is not the plant: its linearisation differs, and the analysis declares
     by how much and sizes the switching gains for it (eq. 3.12 r >= r_min per mode)."""
-    A_d, B_d = (np.asarray(m) for m in (linearize_design()[0].A, linearize_design()[0].B))
-    A_p, B_p = (np.asarray(m) for m in (linearize_plant()[0].A, linearize_plant()[0].B))
+    design, plant = linearize_design()[0], linearize_plant()[0]
+    A_d, B_d, A_p, B_p = (np.asarray(m) for m in (design.A, design.B, plant.A, plant.B))
     assert np.abs(A_p - A_d).max() > 0.1          # not a copy of the plant
     # the control effectiveness of the rudder and stern planes agrees within 25 %
     for row, col in ((5, 2), (4, 1)):
