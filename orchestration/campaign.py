@@ -19,7 +19,7 @@ distributions of its inputs::
     start_speed = {normal = [2.0, 0.1], clip = [1.5, 2.5]}
     heave_amplitude = 0.25
 
-    [overrides]                 # optional: "instance.variable" = value, in every run
+    [overrides]                 # optional: "instance.variable" = number or true/false, in every run
     "controller.u_dock" = 2.0
 
 Distributions: ``uniform = [low, high]``, ``normal = [mean, std]`` (optionally
@@ -95,8 +95,9 @@ def load_spec(path):
         raise ValueError(f"{path}: {exc}") from None
     camp, inputs, overrides = doc.get("campaign", {}), doc.get("inputs", {}), doc.get("overrides", {})
     for key, value in overrides.items():
-        if "." not in key or not isinstance(value, (int, float)) or isinstance(value, bool):
-            raise ValueError(f"{path}: override {key!r} = {value!r}: expected \"instance.variable\" = number")
+        if "." not in key or not isinstance(value, (int, float)):
+            raise ValueError(f"{path}: override {key!r} = {value!r}: expected "
+                             f"\"instance.variable\" = a number or true/false")
     for key in ("system",):
         if key not in camp:
             raise ValueError(f"{path}: [campaign] needs {key!r}")

@@ -145,6 +145,14 @@ class AutopilotSlave(CheckedSlave):
                           description="position fixes (LBL) the navigation has taken so far; in "
                                       "homing each new one re-plans the path (from the Navigation "
                                       "output lbl_fixes; 0 if unknown)")
+        self.follow_flow = True
+        self.add_variable("follow_flow", "Boolean", causality=PAR,
+                          variability=Fmi2Variability.fixed,
+                          description="true: the water's acceleration (inputs current_dot_*, a "
+                                      "wave) is fed forward: the nose's offset across the docking "
+                                      "axis follows the water's velocity, and the control law takes "
+                                      "the turning it gives the ground velocity out of its rate "
+                                      "references; false: both are left to the feedback")
 
     # -- the control law's part ---------------------------------------------------------
     def declare_control_outputs(self):
@@ -172,7 +180,7 @@ class AutopilotSlave(CheckedSlave):
         self._guidance = None
         if self.mode == 1:
             gp = replace(GuidanceParams(), slice_work=int(self.slice_work),
-                         stage1_maxiter=int(self.stage1_maxiter),
+                         stage1_maxiter=int(self.stage1_maxiter), nose_follows_flow=bool(self.follow_flow),
                          **{n: getattr(self, n) for n, *_ in GUIDANCE_PARAMETERS})
             self._guidance = DockingGuidance(gp, Phase(self.start_phase))
             self._phase = self.start_phase
@@ -183,6 +191,7 @@ class AutopilotSlave(CheckedSlave):
     def advance(self, t, h):
         y = np.array([getattr(self, name) for name in MEASURED], dtype=float)
         current = (self.current_x, self.current_y, self.current_z)
+        current_rate = (self.current_dot_x, self.current_dot_y, self.current_dot_z)
         if self._guidance is None:
             ref = LineReference(self.u_ref, self.Y_ref, self.Z_ref)
             self._path_error = float(np.hypot(y[7] - self.Y_ref, y[8] - self.Z_ref))
@@ -191,12 +200,11 @@ class AutopilotSlave(CheckedSlave):
                                      np.array([self.launcher_vx, self.launcher_vy, self.launcher_vz]),
                                      self.launcher_psi,
                                      self.launcher_Z_mean if self.heave_mean_known else None)
-            ref = self._guidance.reference(y, launcher, h, current, self.lbl_fixes)
+            ref = self._guidance.reference(y, launcher, h, current, self.lbl_fixes, current_rate)
             log = self._guidance.log
             self._phase, self._docked, self._path_error = int(log.phase), bool(log.docked), log.path_error
             self._plans, self._plan_fallbacks, self._planning = log.plans, log.plan_fallbacks, log.planning
             while log.events:
                 self.log(f"t = {t:.1f} s: {log.events.pop(0)}", Fmi2Status.warning)
         self._ref_point = tuple(float(v) for v in ref.point)
-        self._cmd = np.asarray(self.control(y, ref, h, current, (self.current_dot_x, self.current_dot_y,
-                                                                  self.current_dot_z)), dtype=float)
+        self._cmd = np.asarray(self.control(y, ref, h, current, current_rate), dtype=float)

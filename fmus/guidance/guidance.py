@@ -27,7 +27,8 @@ Their transitions are one table, :meth:`DockingGuidance._transition`.
   mean depth is estimated from the launcher's vertical velocity).
 * Throughout docking the CB's reference is the axis moved back by the nose's
   offset across it, so that the nose, crabbed into the cross flow and pitched
-  into a vertical current, flies the axis.
+  into a vertical current, flies the axis.  The offset follows the water's
+  velocity at the vehicle as it changes (a wave), with its rate fed forward.
 * Planning is anytime: a path (with its Fig. 5 prediction) is computed a
   bounded slice per control step (``slice_work`` SLSQP iterations times
   segments, :class:`PredictedPlan`), so that no step stalls a real-time host.  While it
@@ -117,6 +118,11 @@ class GuidanceParams:
     # heave's mean and phase come from the launcher's vz (see _observe)
     heave_period: float = 7.0
     nose_offset: float = NOSE_OFFSET   # nose ahead of the CB [m] (Prestero, auvdock_fmu_base.vehicle)
+    # the nose's offset across the axis follows the water's velocity now and
+    # its rate is fed forward (True), or stays as the stage-1 plan computed it
+    # until stage 2 (False): in a swell the hull's angle to the axis swings
+    # with the orbital flow, +-6 cm at the nose for 0.2 m/s (issue 10 C)
+    nose_follows_flow: bool = True
     # the funnel the vehicle docks into, as its operator enters it (the
     # station's defaults, fmus/launcher/capture.py): docked when the nose
     # entered the mouth within capture_radius of the axis, funnel_length in
@@ -387,7 +393,10 @@ class DockingGuidance:
         self._fixes = 0               # position fixes (LBL) the navigation has taken so far
         self._fixes_planned = 0       # ... when the homing path was last planned
         self._station_ref = None      # where the stage-1 plan has the station now (_station_shift)
+        self._arrival_left = None     # the stage-1 plan's time to its end, counted down (_late_shift)
         self._station_v = np.zeros(3)
+        self._plan_current = np.zeros(3)
+        self._current_rate = np.zeros(3)
 
     # -- launcher prediction -------------------------------------------------
     def _observe(self, launcher, h):
@@ -456,14 +465,64 @@ class DockingGuidance:
         minus current), so crabbing into a cross current or pitching into a
         vertical one puts the nose nose_offset * sin(angle) off the CB's track:
         11 cm at 10 deg.  The CB tracks the axis moved back by this offset, so
-        the nose flies the axis.  It is computed from the references, not the
-        measured attitude: feeding the attitude back into the reference
-        destabilises the steering.  (The drift is constant, so the offset is
-        the same at any time ahead.)
+        the nose flies the axis.  It is computed from the references and the
+        water's velocity, not the measured attitude: feeding the attitude back
+        into the reference destabilises the steering.
         """
         axis = launcher.axis
         n = unit(self._ground_velocity(launcher, u) - np.asarray(current, float))
         return self.p.nose_offset * (n - (n @ axis) * axis)
+
+    def _nose_shift_rate(self, launcher, u):
+        """The rate of :meth:`_nose_shift` [m/s, NED] as the water accelerates (a wave).
+
+        The hull's direction n = unit(v_g - c) turns at n_dot = -(I - n n^T) c_dot / |v_g - c|.
+        """
+        if not self.p.nose_follows_flow:
+            return np.zeros(3)
+        axis, c_dot = launcher.axis, self._current_rate
+        rel = self._ground_velocity(launcher, u) - self._current
+        n = unit(rel)
+        n_dot = -(c_dot - (n @ c_dot) * n) / max(float(np.linalg.norm(rel)), 0.5)
+        return self.p.nose_offset * (n_dot - (n_dot @ axis) * axis)
+
+    def _stage1_offset(self, launcher, pos=None):
+        """Where the stage-1 path is flown from where it was planned [m, NED]: with the heave
+        it aims at, moved with the station's estimate, with the nose's offset, and with the
+        drift over the time the vehicle is late."""
+        o = self._heave_aim(launcher) + self._station_shift(launcher) - self._nose_shift_since_plan(launcher)
+        if pos is not None:
+            o = o + self._late_shift(launcher, pos - o)
+        return o
+
+    def _late_shift(self, launcher, rel):
+        """How far the station has drifted over the time the vehicle is late on the stage-1
+        plan [m, NED].
+
+        The plan put its end where the station will be when the vehicle, at the
+        docking speed, gets there.  Flown slower or faster (a start off the
+        docking speed, the propeller's lag), the vehicle reaches the end when the
+        station has drifted on: at the handover stage 2's axis was off the path's
+        end by the drift times the lateness (4 cm at 0.2 m/s, 0.2 s late).  The
+        lateness is the one accrued so far, the path left at the docking speed
+        against the plan's time left; extrapolating the present speed instead
+        moved the path 7 cm at once when stage 1 began during a change of speed.
+        """
+        if self._arrival_left is None:
+            return np.zeros(3)
+        t_left = self.follower.remaining(rel) / self._u_dock
+        if math.isnan(self._arrival_left):
+            self._arrival_left = t_left
+        drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        return drift * (t_left - self._arrival_left)
+
+    def _nose_shift_since_plan(self, launcher):
+        """How far the nose's offset has moved since the stage-1 plan computed it [m, NED]
+        (the water's velocity then against now)."""
+        if not self.p.nose_follows_flow:
+            return np.zeros(3)
+        return (self._nose_shift(launcher, self._u_dock, self._current)
+                - self._nose_shift(launcher, self._u_dock, self._plan_current))
 
     def _target_point(self, launcher, offset, current, T):
         """Where the CB must be T s ahead for the nose to be on the axis ``offset`` in front.
@@ -495,8 +554,9 @@ class DockingGuidance:
             start, direction, lead_in = hold[1].ahead(position, lead * speed)
         else:
             start, lead_in = position + lead * speed * direction, (position if lead > 0.0 else None)
+        self._plan_current = self._current.copy()
         self._task = PredictedPlan(start, direction,
-                                   partial(self._target_point, launcher, offset, self._current.copy()),
+                                   partial(self._target_point, launcher, offset, self._plan_current),
                                    partial(self._target_tangent, launcher), speed, settings,
                                    self.p.replan_tol, self.p.max_replans, lead_time=lead, smooth=smooth)
         self._lead_in = lead_in
@@ -523,6 +583,7 @@ class DockingGuidance:
         log.plan_slices.append(task.slices)
         if log.phase == Phase.STAGE1:
             log.replans.append(task.iterations)
+            self._arrival_left = math.nan   # set on the first step flown (_late_shift)
         if task.fallbacks:
             log.plan_fallbacks += task.fallbacks
             log.events.append(f"{log.phase.name.lower()} plan: no feasible cubic path in "
@@ -618,11 +679,12 @@ class DockingGuidance:
         """The moving docking axis as a TrackReference for the CB (the nose on the axis)."""
         point = (self.predict(launcher, 0.0, heave=False) + self._heave_aim(launcher)
                  - self._nose_shift(launcher, u_ref, self._current))
-        drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0]) \
+            - self._nose_shift_rate(launcher, u_ref)
         return TrackReference(u_ref, tuple(point), launcher.psi, 0.0, 0.0, 0.0, tuple(drift))
 
     # -- the step -----------------------------------------------------------------
-    def reference(self, y, launcher, h, current=(0.0, 0.0, 0.0), fixes=0):
+    def reference(self, y, launcher, h, current=(0.0, 0.0, 0.0), fixes=0, current_rate=(0.0, 0.0, 0.0)):
         """The TrackReference for the SMC at this step.
 
         Parameters
@@ -637,6 +699,8 @@ class DockingGuidance:
         fixes : int
             Position fixes (LBL) the navigation has taken so far; in homing,
             each new one re-plans the path from the corrected position.
+        current_rate : array_like, shape (3,)
+            The water's acceleration at the vehicle [m/s^2, NED] (a wave).
         """
         self._fixes = int(fixes)
         self._observe(launcher, h)
@@ -644,6 +708,7 @@ class DockingGuidance:
         pos, vel = np.asarray(y[6:9], float), R @ np.asarray(y[0:3], float)
         speed = float(np.linalg.norm(vel))
         self._current = np.asarray(current, float)
+        self._current_rate = np.asarray(current_rate, float)
         axis = launcher.axis
         # the docking speed through the water, lowered where the current and the cage's
         # drift along the axis would close faster than the station takes
@@ -663,6 +728,8 @@ class DockingGuidance:
                                   math.atan2(-vel[2], vh))
         if self._station_ref is not None:
             self._station_ref = self._station_ref + h * self._station_v
+        if self._arrival_left is not None:
+            self._arrival_left -= h
         if self._task is not None:
             self._advance_plan()
         self._transition(pos, vel, pos + self.p.nose_offset * R[:, 0], R[:, 0], launcher)
@@ -713,7 +780,7 @@ class DockingGuidance:
                 # the axis is flown on while stage 1 is planned
                 self._enter_stage1(pos, vel, launcher, hold=("axis", self._u_dock))
         elif phase == Phase.STAGE1:
-            if self.follower.passed_end(pos - self._heave_aim(launcher) - self._station_shift(launcher)):
+            if self.follower.passed_end(pos - self._stage1_offset(launcher, pos)):
                 self.log.phase = Phase.STAGE2
         elif phase in (Phase.HOMING, Phase.RETRY) and self.follower.passed_end(pos):
             self.log.phase, self.follower = Phase.RUN_IN, None
@@ -768,10 +835,15 @@ class DockingGuidance:
             # the docking path, planned about the mean depth, with the heave it aims at
             # added (as stage 2 flies the axis, so the handover has no jump), moved with
             # the station's estimate
-            o = self._heave_aim(launcher) + self._station_shift(launcher)
+            o = self._stage1_offset(launcher, pos)
             ref, dist, _ = self.follower.reference(pos - o, max(speed, 0.5), self._u_dock)
-            # the path moves with the station at the drift the plan did not predict: fed forward
-            moving = np.array([launcher.velocity[0], launcher.velocity[1], 0.0]) - self._station_v
+            # the path moves with the station at the drift the plan did not predict, with
+            # the nose's offset as the water accelerates, and with the lateness: fed forward
+            drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+            moving = drift - self._station_v - self._nose_shift_rate(launcher, self._u_dock)
+            if self._arrival_left is not None:
+                # the late shift grows as the path is flown slower than the docking speed
+                moving = moving + drift * (1.0 - speed / self._u_dock)
             return replace(ref, point=tuple(np.asarray(ref.point) + o), velocity=tuple(moving)), dist
         # the run-in, stage 2 and docked: the docking axis through the moving docking point.
         # There is no cage contact model: once docked the vehicle keeps flying the axis

@@ -49,7 +49,8 @@ class SmcController(AutopilotSlave):
                                   description=f"{text} of the {mode} mode")
 
     def _gains(self):
-        g = replace(DEFAULT_GAINS, u_design=self.u_design, e_max=self.e_max, e_int=self.e_int)
+        g = replace(DEFAULT_GAINS, u_design=self.u_design, e_max=self.e_max, e_int=self.e_int,
+                    flow_turn_feedforward=bool(self.follow_flow))
         for mode, _ in _SURFACES:
             mg = g.mode(mode)
             poles = tuple(getattr(self, f"{mode}_pole{k + 1}") for k in range(len(mg.poles)))

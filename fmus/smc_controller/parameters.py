@@ -78,6 +78,10 @@ class SmcGains:
     # Time constant of the estimate of the design model's error in the body
     # accelerations (None: no estimate), see sliding_mode.ModelErrorEstimator
     model_error_tau: float = 0.3         # [s]
+    # Take the turning of the ground velocity by the water's acceleration (a
+    # wave) out of the pitch and yaw rate references (see
+    # SlidingModeController.errors); False leaves it to the feedback
+    flow_turn_feedforward: bool = True
 
     def mode(self, name):
         """The ModeGains of mode ``name``."""

@@ -163,6 +163,7 @@ class SlidingModeController:
         self.actuators = np.array(actuators, dtype=float)   # estimate at the current time
         self.applied = self.actuators.copy()                # command the plant uses now
         self.integrals = {m.name: 0.0 for m in MODES}       # int(e_tracked) dt per mode
+        self._flow_turn = None                              # last (w_c, g_c), see errors()
         tau = self.gains.model_error_tau
         self.model_error = None if tau is None else ModelErrorEstimator(tau)
 
@@ -170,7 +171,7 @@ class SlidingModeController:
         # the design model's servos, run on the command they are being given
         self.actuators = self.model.servo.advance(self.applied, self.actuators, h)
 
-    def errors(self, y, ref):
+    def errors(self, y, ref, current_rate=None, h=None):
         """Per mode: the error vector e (ordered as the mode's states, plus the
         integral state where the mode has one) and the known part of e_dot.
 
@@ -182,6 +183,12 @@ class SlidingModeController:
         ----------
         y : array_like (12,)  measured [u v w p q r X Y Z phi theta psi]
         ref : TrackReference
+        current_rate : array_like (3,), optional
+            The water's acceleration [m/s^2, NED]; None leaves the turning it
+            gives the ground velocity to the feedback.  Called once per step
+            with it (the rate feed-forward differences it over ``h``).
+        h : float, optional
+            The control step [s].
 
         Returns
         -------
@@ -232,6 +239,24 @@ class SlidingModeController:
         q_d = ref.gamma_rate - ar[2] * k_th
         q_d_dot = -jr[2] * k_th
         q_d += self._k_alpha * q_d_dot / U          # the angle of attack's rate, see above
+        # The water's acceleration turns the ground velocity by itself (a wave
+        # carries the hull with it): at a fixed velocity through the water the
+        # course and the climb turn at w_c = c_chi . c_dot and g_c = c_gam . c_dot.
+        # The hull's own rates must make up the rest, so r and q are asked for
+        # r_d - w_c and q_d - g_c, with the rates of w_c and g_c (a finite
+        # difference over the step) in their derivatives.  The course and climb
+        # errors keep r_d and q_d.  Without this the wave's turning entered the
+        # sliding dynamics unmatched, below their 0.35-0.45 rad/s poles: a
+        # 6-9 s swell left 10-20 cm of path error (issue 10 C).
+        r_ref, q_ref = r_d, q_d
+        if current_rate is not None:
+            c_dot = np.asarray(current_rate, float)
+            w_c, g_c = float(c_chi @ c_dot), float(c_gam @ c_dot)
+            if self._flow_turn is not None and h:
+                r_d_dot -= (w_c - self._flow_turn[0]) / h
+                q_d_dot -= (g_c - self._flow_turn[1]) / h
+            self._flow_turn = (w_c, g_c)
+            r_ref, q_ref = r_d - w_c, q_d - g_c
         e_z, e_y = min(max(ez, -emax), emax), min(max(ey, -emax), emax)
         zero = np.zeros(3)
         # per state: (error, known part of its rate, coefficients of its rate on
@@ -239,8 +264,8 @@ class SlidingModeController:
         unit = lambda i: np.eye(6)[i]  # noqa: E731
         table = {
             "u": (u - ref.u_ref, 0.0, unit(0)),
-            "p": (p, 0.0, unit(3)), "q": (q - q_d, -q_d_dot, unit(4)),
-            "r": (r - r_d, -r_d_dot, unit(5)),
+            "p": (p, 0.0, unit(3)), "q": (q - q_ref, -q_d_dot, unit(4)),
+            "r": (r - r_ref, -r_d_dot, unit(5)),
             "phi": (phi, p + (q * sphi + r * cphi) * math.tan(theta), np.zeros(6)),
             "theta": (gam - gam_d, gam_dot_known - q_d, np.r_[gam_nu, zero]),
             "psi": (ssa(chi - chi_d), chi_dot_known - r_d, np.r_[chi_nu, zero]),
@@ -300,7 +325,7 @@ class SlidingModeController:
         nu_dot = model.accelerations(y[0:6], y[6:12], act, c[:3], c[3:])
         d = np.zeros(6) if self.model_error is None else self.model_error.update(y[0:6], nu_dot, h)
         nu_dot = nu_dot + d
-        err = self.errors(y, ref)
+        err = self.errors(y, ref, c[3:] if g.flow_turn_feedforward else None, h)
         S = {m: self.surfaces[m].S[0] for m in err}
         s = {m: float(S[m] @ err[m][0]) for m in err}
         s_dot_des = {m: -g.mode(m).lam * s[m] - g.mode(m).r * boundary_sat(s[m] / g.mode(m).phi)
