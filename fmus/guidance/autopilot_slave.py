@@ -54,6 +54,10 @@ class AutopilotSlave(CheckedSlave):
 
     author = "auvdock"
     u_ref_default = 2.0
+    # follow_flow's default: whether the control law takes the water's turning of the
+    # ground velocity out of its references, so that it can follow a nose offset that
+    # swings with a wave (see the parameter's description)
+    follow_flow_default = True
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -145,14 +149,15 @@ class AutopilotSlave(CheckedSlave):
                           description="position fixes (LBL) the navigation has taken so far; in "
                                       "homing each new one re-plans the path (from the Navigation "
                                       "output lbl_fixes; 0 if unknown)")
-        self.follow_flow = True
+        self.follow_flow = self.follow_flow_default
         self.add_variable("follow_flow", "Boolean", causality=PAR,
                           variability=Fmi2Variability.fixed,
                           description="true: the water's acceleration (inputs current_dot_*, a "
                                       "wave) is fed forward: the nose's offset across the docking "
                                       "axis follows the water's velocity, and the control law takes "
                                       "the turning it gives the ground velocity out of its rate "
-                                      "references; false: both are left to the feedback")
+                                      "references (where it can); false: both are left to the "
+                                      f"feedback (default {str(self.follow_flow_default).lower()})")
 
     # -- the control law's part ---------------------------------------------------------
     def declare_control_outputs(self):

@@ -35,6 +35,10 @@ class PidController(AutopilotSlave):
     description = ("PID/ILOS autopilot (Fossen's classical baseline), the same interface as "
                    "SmcController; NED earth frame, body frame, SI units, rad, rps")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=80.0, step_size=0.1)
+    # its loops take no rate references from the water's acceleration: a nose offset
+    # swinging with a swell is a disturbance to them (envelope.toml, 200 runs: 70 % at
+    # the first attempt without, 63.5 % with)
+    follow_flow_default = False
 
     def declare_control_parameters(self):
         g = PidGains()
