@@ -327,7 +327,9 @@ def _with_controller(make_system, name, fmu="PidController"):
     gains, such as ``e_int``) are left out.
     """
     def make(fmu_paths, **kwargs):
-        system = make_system(fmu_paths, **kwargs)
+        # the base system is laid out with the SMC's connectors; the shared interface lets
+        # the other autopilot stand in when only it was built (auvdock run NAME-pid)
+        system = make_system({"SmcController": fmu_paths[fmu], **fmu_paths}, **kwargs)
         old = system.component("controller")
         connectors = fmu_connectors(fmu_paths[fmu])
         ctrl = Component("controller", f"resources/{fmu}.fmu", connectors,

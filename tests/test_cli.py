@@ -36,6 +36,20 @@ def test_run_turning_circle_writes_csv_figures_and_summary(tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
 
 
+def test_run_builds_and_flies_the_pid_variant_on_its_own(tmp_path):
+    """`auvdock run docking --controller pid` into an empty folder builds only the FMUs the
+    PID system needs (no SmcController) and docks, judged by the launcher."""
+    proc = auvdock("run", "docking", "--controller", "pid", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert not (tmp_path / "SmcController.fmu").exists()
+    with zipfile.ZipFile(tmp_path / "docking-pid.ssp") as z:
+        assert "resources/PidController.fmu" in z.namelist()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    # the PID docks the paper's case at the first attempt, 0.3 m off the axis (README)
+    assert summary["captured"] and summary["first_attempt_captured"]
+    assert summary["nose_miss_m"] < 0.5                 # inside the funnel's mouth
+
+
 def test_bad_stop_time_is_refused_before_anything_runs(tmp_path):
     """A stop time that is not on the 0.1 s grid is refused before anything runs."""
     proc = auvdock("run", "turning-circle", "--out", str(tmp_path), "--stop-time", "1.05")
