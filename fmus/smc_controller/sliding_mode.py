@@ -241,7 +241,7 @@ class SlidingModeController:
         q_d += self._k_alpha * q_d_dot / U          # the angle of attack's rate, see above
         # The water's acceleration turns the ground velocity by itself (a wave
         # carries the hull with it): at a fixed velocity through the water the
-        # course and the climb turn at w_c = dchi/dV . c_dot and g_c = dgamma/dV . c_dot.
+        # course and the climb turn at w_c = c_chi . c_dot and g_c = c_gam . c_dot.
         # The hull's own rates must make up the rest, so r and q are asked for
         # r_d - w_c and q_d - g_c, with the rates of w_c and g_c (a finite
         # difference over the step) in their derivatives.  The course and climb
@@ -251,14 +251,7 @@ class SlidingModeController:
         r_ref, q_ref = r_d, q_d
         if current_rate is not None:
             c_dot = np.asarray(current_rate, float)
-            # at the desired course and climb, not the measured ones: through the
-            # measured direction the wave's rate would modulate the loop's own gain
-            # at the wave's frequency (in the +20 % added mass, -20 % lift corner
-            # of envelope.toml 92 of 100 runs captured within 3 attempts, against 89)
-            s_chi, c_chi_d = math.sin(chi_d), math.cos(chi_d)
-            s_gam, c_gam_d = math.sin(gam_d), math.cos(gam_d)
-            w_c = (-s_chi * c_dot[0] + c_chi_d * c_dot[1]) / U_h
-            g_c = (-s_gam * (c_chi_d * c_dot[0] + s_chi * c_dot[1]) - c_gam_d * c_dot[2]) / U
+            w_c, g_c = float(c_chi @ c_dot), float(c_gam @ c_dot)
             if self._flow_turn is not None and h:
                 r_d_dot -= (w_c - self._flow_turn[0]) / h
                 q_d_dot -= (g_c - self._flow_turn[1]) / h
