@@ -17,10 +17,12 @@ def _assignment(text):
     name, sep, value = text.partition("=")
     if not sep or "." not in name:
         raise argparse.ArgumentTypeError(f"expected INSTANCE.VAR=VALUE, got {text!r}")
+    if value.strip().lower() in ("true", "false"):       # a Boolean parameter
+        return name, value.strip().lower() == "true"
     try:
         return name, int(value) if value.strip().lstrip("-").isdigit() else float(value)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{value!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"{value!r} is not a number, true or false") from None
 
 
 def _cmd_build(args):

@@ -50,6 +50,26 @@ def test_run_builds_and_flies_the_pid_variant_on_its_own(tmp_path):
     assert summary["nose_miss_m"] < 0.5                 # inside the funnel's mouth
 
 
+def test_set_takes_a_boolean_parameter(built, tmp_path):
+    """--set INSTANCE.VAR=false reaches a Boolean parameter; a word that is neither is refused.
+
+    In a 0.5 m swell from the beam, follow_flow false leaves the wave to the feedback, so
+    the flight differs from the default (true) run of the same SSP.
+    """
+    swell = ("--set", "launcher.wave_amplitude=0.5", "--set", "launcher.wave_direction=1.5708")
+    runs = {}
+    for tag, extra in (("default", ()), ("off", ("--set", "controller.follow_flow=false"))):
+        out = tmp_path / tag
+        proc = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(out), *swell, *extra)
+        assert proc.returncode == 0, proc.stderr
+        assert json.loads((out / "summary.json").read_text())["captured"]
+        runs[tag] = read_csv(out / "docking.csv")
+    # the feed-forward moves the track by centimetres (tests/test_swell.py), not by rounding
+    assert max(abs(a - b) for a, b in zip(runs["default"]["plant.Y"], runs["off"]["plant.Y"])) > 0.01
+    bad = auvdock("run", "docking", "--out", str(tmp_path), "--set", "controller.follow_flow=maybe")
+    assert bad.returncode == 2 and "'maybe' is not a number, true or false" in bad.stderr
+
+
 def test_bad_stop_time_is_refused_before_anything_runs(tmp_path):
     """A stop time that is not on the 0.1 s grid is refused before anything runs."""
     proc = auvdock("run", "turning-circle", "--out", str(tmp_path), "--stop-time", "1.05")
