@@ -243,7 +243,8 @@ def _navigated(make_system, name):
     its LBL fix count to the controller (homing re-plans at each fix).  Its
     heave period is the controller's, one value.  ``navigation.perfect`` =
     true passes the truth through (the master resolves the direct
-    feed-through, so that is exactly the system without the Navigation FMU).
+    feed-through, so that is exactly the system without the Navigation FMU,
+    in a scenario without a swell: the controller's ``follow_flow`` is off).
     """
     from auvdock_fmu_base.signals import NAVIGATED, navigated
 
@@ -259,6 +260,10 @@ def _navigated(make_system, name):
             params["docking_range"] = 0.0       # no station: LBL throughout
         nav = Component("navigation", "resources/Navigation.fmu",
                         fmu_connectors(fmu_paths["Navigation"]), params)
+        # the navigation's estimate of the water's acceleration lags a swell too far to be
+        # fed forward: on the same 300 envelope.toml draws the SMC captured 65.3 % at the
+        # first attempt with follow_flow, 69.7 % without (issue 10 C, third pass)
+        ctrl.parameters["follow_flow"] = False
         wires = [c for c in system.connections
                  if not (c.end_element == "controller" and c.end_connector in NAVIGATED)]
         for src in system.components:
