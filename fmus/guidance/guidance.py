@@ -161,6 +161,11 @@ class LauncherState:
         """Unit vector along the docking axis (the AUV enters moving along it)."""
         return unit_vector(self.psi)
 
+    @property
+    def drift(self):
+        """The docking point's horizontal velocity [m/s, NED]: its drift, without the heave."""
+        return np.array([self.velocity[0], self.velocity[1], 0.0])
+
 
 class PathFollower:
     """Closest point, tangent and turn rates on a planned path (a cubic spline or a Dubins path).
@@ -441,7 +446,7 @@ class DockingGuidance:
     def predict(self, launcher, T, heave=True):
         """Docking point after T seconds: drift extrapolated, the known-period heave
         propagated (or, with ``heave=False``, the mean depth)."""
-        p = launcher.position + T * np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        p = launcher.position + T * launcher.drift
         zc = self._heave(launcher, T)[0] if heave else 0.0
         p[2] = self._mean_depth(launcher) + zc
         return p
@@ -455,7 +460,7 @@ class DockingGuidance:
         """Ground velocity that holds the vehicle on the drifting axis: u along the axis plus
         the cage's horizontal velocity across it."""
         axis = launcher.axis
-        v = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        v = launcher.drift
         return u * axis + v - (v @ axis) * axis
 
     def _nose_shift(self, launcher, u, current):
@@ -513,8 +518,7 @@ class DockingGuidance:
         t_left = self.follower.remaining(rel) / self._u_dock
         if math.isnan(self._arrival_left):
             self._arrival_left = t_left
-        drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
-        return drift * (t_left - self._arrival_left)
+        return launcher.drift * (t_left - self._arrival_left)
 
     def _nose_shift_since_plan(self, launcher):
         """How far the nose's offset has moved since the stage-1 plan computed it [m, NED]
@@ -605,7 +609,7 @@ class DockingGuidance:
 
     def _plan_stage1(self, position, velocity, launcher, hold):
         self._station_ref = self.predict(launcher, 0.0, heave=False)
-        self._station_v = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+        self._station_v = launcher.drift
         # planned about the mean depth, as it is flown with the heave it aims at added
         start, direction = position - self._heave_aim(launcher), unit(velocity)
         # the stage-1 path is nearly straight: one cubic (eq. 4.1) is taken if it
@@ -679,9 +683,8 @@ class DockingGuidance:
         """The moving docking axis as a TrackReference for the CB (the nose on the axis)."""
         point = (self.predict(launcher, 0.0, heave=False) + self._heave_aim(launcher)
                  - self._nose_shift(launcher, u_ref, self._current))
-        drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0]) \
-            - self._nose_shift_rate(launcher, u_ref)
-        return TrackReference(u_ref, tuple(point), launcher.psi, 0.0, 0.0, 0.0, tuple(drift))
+        moving = launcher.drift - self._nose_shift_rate(launcher, u_ref)
+        return TrackReference(u_ref, tuple(point), launcher.psi, 0.0, 0.0, 0.0, tuple(moving))
 
     # -- the step -----------------------------------------------------------------
     def reference(self, y, launcher, h, current=(0.0, 0.0, 0.0), fixes=0, current_rate=(0.0, 0.0, 0.0)):
@@ -839,7 +842,7 @@ class DockingGuidance:
             ref, dist, _ = self.follower.reference(pos - o, max(speed, 0.5), self._u_dock)
             # the path moves with the station at the drift the plan did not predict, with
             # the nose's offset as the water accelerates, and with the lateness: fed forward
-            drift = np.array([launcher.velocity[0], launcher.velocity[1], 0.0])
+            drift = launcher.drift
             moving = drift - self._station_v - self._nose_shift_rate(launcher, self._u_dock)
             if self._arrival_left is not None:
                 # the late shift grows as the path is flown slower than the docking speed
