@@ -446,16 +446,32 @@ def read_runs(out_dir):
     return pq.read_table(Path(out_dir) / "runs.parquet").to_pylist()
 
 
-def rerun(campaign_dir, index, out_dir):
-    """Rerun one run of a finished campaign, with its CSV and figures; returns (new row, stored row)."""
+def stored_ssps(campaign_dir):
+    """(system, {name: SSP path}) recorded by a campaign, with None for the paths if any is gone."""
+    meta = json.loads((Path(campaign_dir) / "summary.json").read_text())
+    ssps = meta.get("ssps")
+    if not isinstance(ssps, dict) or not all(Path(p).exists() for p in ssps.values()):
+        ssps = None
+    return meta["system"], ssps
+
+
+def rerun(campaign_dir, index, out_dir, ssps=None):
+    """Rerun one run of a finished campaign, with its CSV and figures; returns (new row, stored row).
+
+    ``ssps`` ({name: path}) replaces the SSPs the campaign recorded, for a campaign whose build is gone.
+    """
     campaign_dir, out_dir = Path(campaign_dir), Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     meta = json.loads((campaign_dir / "summary.json").read_text())
+    if ssps is None:
+        ssps = stored_ssps(campaign_dir)[1]
+    if ssps is None:
+        raise FileNotFoundError(f"{campaign_dir}: the SSPs this campaign recorded are gone; pass ssps")
     spec = tomllib.loads((campaign_dir / "spec.toml").read_text())
     stored = next((r for r in read_runs(campaign_dir) if r["index"] == int(index)), None)
     task = dict(system=meta["system"], inputs=spec.get("inputs", {}), overrides=spec.get("overrides", {}),
                 seed=meta["seed"],
-                index=int(index), ssps=meta["ssps"], output=out_dir / f"run_{int(index)}.csv",
+                index=int(index), ssps={k: str(v) for k, v in ssps.items()}, output=out_dir / f"run_{int(index)}.csv",
                 figures_dir=out_dir)
     # in a fresh worker process like the campaign's, so the row is bit for bit the same
     _one_blas_thread()

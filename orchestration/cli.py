@@ -86,8 +86,12 @@ def _cmd_run(args):
 
 def _campaign_ssps(spec, args):
     """The SSPs a campaign system needs, built once into OUT/build (or taken from --build)."""
+    return _system_ssps(spec.system, args)
+
+
+def _system_ssps(system, args):
     from .scenarios import CAMPAIGN_SYSTEMS, SCENARIOS, build_all
-    names = CAMPAIGN_SYSTEMS[spec.system].ssps
+    names = CAMPAIGN_SYSTEMS[system].ssps
     build = Path(args.build) if args.build else Path(args.out) / "build"
     if args.build and all((build / f"{n}.ssp").exists() for n in names):
         return {n: build / f"{n}.ssp" for n in names}
@@ -118,7 +122,12 @@ def _cmd_campaign(args):
         if len(args.target) != 3:
             print("usage: auvdock campaign rerun DIR INDEX --out D", file=sys.stderr)
             return 2
-        row, stored = rerun(args.target[1], int(args.target[2]), args.out)
+        from .campaign import stored_ssps
+        system, ssps = stored_ssps(args.target[1])
+        # a shipped or copied campaign has lost its /tmp build: rebuild (or take --build)
+        if args.build or ssps is None:
+            ssps = _system_ssps(system, args)
+        row, stored = rerun(args.target[1], int(args.target[2]), args.out, ssps=ssps)
         same = stored is not None and all(row.get(k) == stored.get(k) or _both_nan(row.get(k), stored.get(k))
                                           for k in stored if k not in ("wall_time_s", "figures"))
         print(json.dumps({k: v for k, v in row.items()}, indent=2, default=str))

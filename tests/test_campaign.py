@@ -129,6 +129,14 @@ def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
     assert len(read_runs(tmp_path / "c")) == 2
     # exit status 0 only if the rerun reproduces the stored row
     assert main(["campaign", "rerun", str(tmp_path / "c"), "0", "--out", str(tmp_path / "r")]) == 0
+    # a shipped campaign (docs/campaigns) no longer has the build it recorded: --build stands in
+    meta = json.loads((tmp_path / "c" / "summary.json").read_text())
+    meta["ssps"] = "built by auvdock build"
+    (tmp_path / "c" / "summary.json").write_text(json.dumps(meta))
+    with pytest.raises(FileNotFoundError, match="SSPs"):
+        rerun(tmp_path / "c", 1, tmp_path / "r1")
+    assert main(["campaign", "rerun", str(tmp_path / "c"), "1", "--out", str(tmp_path / "r1"),
+                 "--build", build]) == 0
 
 
 def test_both_controllers_side_by_side(built, tmp_path, capsys):
