@@ -49,8 +49,9 @@ def test_stage1_prediction_converges():
     assert expected[2] == pytest.approx(10.0, abs=1e-9)     # the heave's mean is Z0
 
 
-def test_judgement_sends_a_bad_start_on_a_go_around():
-    g = DockingGuidance(GuidanceParams(), Phase.STAGE1)
+@pytest.mark.parametrize("rho, offset", [(6.0, 30.0), (12.0, 45.0)])
+def test_judgement_sends_a_bad_start_on_a_go_around(rho, offset):
+    g = DockingGuidance(GuidanceParams(retry_rho=rho, retry_offset=offset), Phase.STAGE1)
     lm = LauncherMotion(X0=8.0, Z0=10.0)
     L = LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.0)
     g._observe(L, 0.1)
@@ -58,7 +59,8 @@ def test_judgement_sends_a_bad_start_on_a_go_around():
     g._enter_stage1(np.array([0.0, 0.0, 10.0]), 2.0 * np.array([math.cos(1.4), math.sin(1.4), 0.0]), L)
     g.finish_planning()
     assert g.log.phase == Phase.RETRY and g.log.judgement_failures == 1
-    assert g.follower.path.success                        # the go-around path keeps the 6 m radius
+    assert g.follower.path.success                        # the go-around path keeps its radius
+    assert g.follower.path.min_radius >= rho * (1 - 1e-3)
     # a launcher that does not drift: the go-around ends 30 m in front, at the heave's mean
     retry_point = np.array([8.0 - g.p.retry_offset, 0.0, 10.0])
     assert np.linalg.norm(g.follower.end - retry_point) < 1e-6

@@ -36,6 +36,9 @@ GUIDANCE_PARAMETERS = (
     ("u_home", "m/s", 0.8, 2.6, "homing speed"), ("u_dock", "m/s", 0.8, 2.6, "docking speed"),
     ("heave_period", "s", 0.5, 60.0, "known launcher heave period"),
     ("stage1_rho", "m", 1.0, 100.0, "minimum radius of curvature of the stage-1 path"),
+    ("retry_rho", "m", 1.0, 100.0, "minimum radius of curvature of a go-around path"),
+    ("retry_offset", "m", 10.0, 200.0, "a go-around aims this far in front of the launcher, on "
+                                       "the docking axis; a straight run-in to 10 m follows"),
     ("stage2_offset", "m", 0.5, 50.0, "stage 2 (the docking axis tracked) starts this far "
                                       "in front of the docking point (paper: 5 m)"),
     ("capture_radius", "m", 0.01, 5.0, "docked (belief): the nose entered the funnel's mouth "

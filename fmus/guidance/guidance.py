@@ -88,6 +88,9 @@ class GuidanceParams:
     # 0.2 m/s misses by 12 cm at 1 m, 6.1 at 1.5 m and 4.3 at 2 m: 2 m it is
     stage2_offset: float = 2.0
     retry_offset: float = 30.0     # a go-around aims this far in front [m]
+    # minimum radius of curvature of a go-around path [m]: the paper's 6 m
+    # bound is for the homing; a go-around has no distance to save
+    retry_rho: float = 6.0
     run_in_offset: float = 30.0    # homing ends here on the axis; a straight run-in follows to homing_offset
     # the homing path is re-planned from the new position at each LBL fix (paper 4.1: the path
     # is planned to reach the docking start "at one data receiving"), unless less than this
@@ -625,7 +628,8 @@ class DockingGuidance:
     def _start_retry(self, position, direction, launcher):
         self.log.phase = Phase.RETRY
         self._start_plan(position, direction, launcher, self.p.retry_offset, self.p.u_home,
-                         ("line", position, direction, self.p.u_home, False), lead=self.p.plan_lead)
+                         ("line", position, direction, self.p.u_home, False), lead=self.p.plan_lead,
+                         rho=self.p.retry_rho)
 
     def _enter_stage1(self, position, velocity, launcher, hold=None):
         self.log.attempts += 1
