@@ -28,6 +28,8 @@ import copy
 import itertools
 
 import control as ct
+from dataclasses import replace
+
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
@@ -278,10 +280,14 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
                              "delta_s_rad": 2 * plant_trim.delta_s},
               "modes": {}}
     ok = True
-    for mode in MODES:
-        mg = gains.mode(mode.name)
+    surfaces = [(mode, gains.mode(mode.name), ctrl.surfaces[mode.name], mode.name) for mode in MODES]
+    if gains.retry_steer_poles and tuple(gains.retry_steer_poles) != tuple(gains.steer.poles):
+        # the steer surface a missed approach switches to (SmcGains.retry_steer_poles)
+        steer = next(m for m in MODES if m.name == "steer")
+        surfaces.append((steer, replace(gains.steer, poles=tuple(gains.retry_steer_poles)),
+                         ctrl._retry_steer, "steer_after_go_around"))
+    for mode, mg, surf, name in surfaces:
         sys_m = _mode_ss(sys_full, mode, mg.integral)
-        surf = ctrl.surfaces[mode.name]
         A, B = np.asarray(sys_m.A), np.asarray(sys_m.B)
         Tr, _, _, _, _, B2 = regular_form(A, B)
         S = surf.S
@@ -330,7 +336,7 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
                           switching_gain_sufficient=bool(mg.r >= r_min))
         entry["checks"] = checks
         ok = ok and all(checks.values())
-        report["modes"][mode.name] = entry
+        report["modes"][name] = entry
     report["implemented_loop_spectral_radius"] = implemented_loop_radius(ctrl, model, h)
     report["implemented_loop_stable"] = bool(report["implemented_loop_spectral_radius"] < 1.0)
     report["passed"] = bool(ok and report["implemented_loop_stable"])

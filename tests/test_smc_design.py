@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from auvdock_guidance.reference import LineReference
 from auvdock.analysis import linearize_design, lyapunov_bound, sliding_mode_report
 from auvdock_smc.design import MODES, mode_model, regular_form, sliding_surface, with_integral
 from auvdock_smc.parameters import DEFAULT_GAINS
@@ -46,6 +47,23 @@ def test_surface_places_the_sliding_poles():
     assert sorted(np.linalg.eigvals(A - B @ K).real) == pytest.approx([-3.0, -2.0, -1.0, -0.5])
 
 
+def test_after_a_go_around_the_steer_mode_slides_on_the_retry_poles(ctrl):
+    """The surface a missed approach switches to places SmcGains.retry_steer_poles; the
+    first approach's surface stays on the steer poles, and the other modes do not change."""
+    first = np.linalg.eigvals(ctrl.surfaces["steer"].A11_bar).real
+    retry = np.linalg.eigvals(ctrl._retry_steer.A11_bar).real
+    assert sorted(first) == pytest.approx(sorted(DEFAULT_GAINS.steer.poles))
+    assert sorted(retry) == pytest.approx(sorted(DEFAULT_GAINS.retry_steer_poles))
+    assert max(retry) > max(first)          # slower: the retry comes in gentler
+    y = np.r_[2.0, np.zeros(5), 0.0, 0.5, 10.0, 0.0, 0.0, 0.2]      # 0.5 m off, 11 deg off
+    c1, c2 = SlidingModeController(), SlidingModeController()
+    c2.after_go_around = True
+    _, s1 = c1.update(y, LineReference(2.0, 0.0, 10.0), 0.1)
+    _, s2 = c2.update(y, LineReference(2.0, 0.0, 10.0), 0.1)
+    assert s1["steer"] != pytest.approx(s2["steer"], abs=1e-3)
+    assert all(s1[m] == pytest.approx(s2[m]) for m in ("surge", "dive", "roll"))
+
+
 def test_python_control_linearisation_matches_the_controllers(ctrl):
     sys_full, _ = linearize_design(ctrl.model, DEFAULT_GAINS.u_design)
     # two finite-difference schemes with different steps: they agree to O(step)
@@ -76,9 +94,12 @@ def test_control_law_equals_eq_3_11_in_regular_form(ctrl):
 
 def test_report_passes_for_shipped_gains(report):
     assert report["passed"]
+    assert set(report["modes"]) == {"surge", "dive", "steer", "roll", "steer_after_go_around"}
     for name, m in report["modes"].items():
         assert all(m["checks"].values()), name
-        assert sorted(m["sliding_eigenvalues"]) == pytest.approx(sorted(DEFAULT_GAINS.mode(name).poles))
+        poles = (DEFAULT_GAINS.retry_steer_poles if name == "steer_after_go_around"
+                 else DEFAULT_GAINS.mode(name).poles)
+        assert sorted(m["sliding_eigenvalues"]) == pytest.approx(sorted(poles))
         assert m["discrete_spectral_radius"] < 0.99
     assert report["implemented_loop_spectral_radius"] < 0.99
 

@@ -372,6 +372,7 @@ class GuidanceLog:
     replans: list = field(default_factory=list)     # iterations of each stage-1 prediction
     attempts: int = 0
     judgement_failures: int = 0
+    go_arounds: int = 0             # retry paths begun (a failed judgement or a missed cage)
     lateral_offset_at_mouth: float = math.nan      # nose off the axis at the funnel's mouth [m]
     hull_angle_at_docking: float = math.nan        # hull x axis to the docking axis [rad]
     plans: int = 0                  # paths planned (each a whole Fig. 5 prediction)
@@ -627,6 +628,7 @@ class DockingGuidance:
 
     def _start_retry(self, position, direction, launcher):
         self.log.phase = Phase.RETRY
+        self.log.go_arounds += 1
         self._start_plan(position, direction, launcher, self.p.retry_offset, self.p.u_home,
                          ("line", position, direction, self.p.u_home, False), lead=self.p.plan_lead,
                          rho=self.p.retry_rho)

@@ -41,6 +41,13 @@ class SmcController(AutopilotSlave):
                 setattr(self, f"{mode}_pole{k + 1}", pole)
                 self.add_variable(f"{mode}_pole{k + 1}", causality=PAR, unit="1/s", vmin=-10.0,
                                   vmax=10.0, description=f"sliding-dynamics pole {k + 1} of the {mode} mode")
+            if mode == "steer":
+                for k, pole in enumerate(g.retry_steer_poles):
+                    setattr(self, f"retry_steer_pole{k + 1}", pole)
+                    self.add_variable(f"retry_steer_pole{k + 1}", causality=PAR, unit="1/s",
+                                      vmin=-10.0, vmax=10.0,
+                                      description=f"sliding-dynamics pole {k + 1} of the steer mode "
+                                                  "after a go-around")
             for attr, text, unit in (("lam", "reaching rate (Phi = -lam)", "1/s"),
                                      ("r", "switching gain, eq. 3.12", None),
                                      ("phi", "boundary-layer half-width", None)):
@@ -57,7 +64,8 @@ class SmcController(AutopilotSlave):
             g = replace(g, **{mode: ModeGains(poles, getattr(self, f"{mode}_lam"),
                                               getattr(self, f"{mode}_r"),
                                               getattr(self, f"{mode}_phi"), mg.integral)})
-        return g
+        return replace(g, retry_steer_poles=tuple(getattr(self, f"retry_steer_pole{k + 1}")
+                                                  for k in range(len(g.retry_steer_poles))))
 
     def make_control_law(self):
         for mode, _ in _SURFACES:
@@ -69,5 +77,7 @@ class SmcController(AutopilotSlave):
         return self._ctrl.applied.copy()
 
     def control(self, y, ref, h, current, current_rate):
+        # a missed approach: the next one comes in on the gentler steer poles
+        self._ctrl.after_go_around = self._guidance is not None and self._guidance.log.go_arounds > 0
         cmd, self._s = self._ctrl.update(y, ref, h, current, current_rate)
         return cmd

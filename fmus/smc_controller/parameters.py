@@ -50,6 +50,16 @@ class SmcGains:
     dive: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.42, 0.947, True)
     # Steer: s = r + S_chi (chi - chi_d) + S_Y e_Y + S_zeta int(e_Y) [rad/s], chi the course.
     steer: ModeGains = ModeGains((-0.35, -0.4, -0.45), 1.5, 1.37, 0.913, True)
+    # The steer poles after a go-around (None: the same as the first approach).
+    # A heavy, low-lift hull (added mass +10-20 %, lift -10-20 %) in a short
+    # swell has its fins at the stall limits: the steer poles above drive it
+    # into a +-30 deg yaw limit cycle, and it misses.  Slower poles bring it in
+    # (in that corner, 60 runs: 78 against 65 % at the first attempt), but cost
+    # accuracy where the hull has its authority (campaigns/envelope.toml,
+    # 200 runs: median nose miss 5.6 against 4.4 cm; the paper's docking at
+    # 0.2 m/s: 5.3 against 3.0 cm).  So the first approach flies the poles
+    # above, and a missed one tells the autopilot to come in gentler.
+    retry_steer_poles: tuple = (-0.25, -0.3, -0.35)
     # Roll: s = p + S_phi phi [rad/s]; the roll mode must be faster than the
     # others, it keeps the dive and steer modes decoupled.
     roll: ModeGains = ModeGains((-1.0,), 2.0, 0.93, 0.465)

@@ -134,6 +134,11 @@ class SlidingModeController:
                 A_m, B_m = with_integral(A_m, B_m, mode)
             self.surfaces[mode.name] = sliding_surface(
                 A_m, B_m, gains.mode(mode.name).poles, rate_index=mode.states.index(mode.rate))
+            if mode.name == "steer":
+                poles = gains.retry_steer_poles or gains.steer.poles
+                self._retry_steer = sliding_surface(A_m, B_m, poles, rate_index=mode.states.index(mode.rate))
+        # after a go-around the steer mode slides on the retry poles (SmcGains.retry_steer_poles)
+        self.after_go_around = False
         self._k_alpha, self._k_beta = self._quasi_steady_flow_angles()
         fin_cols = [CONTROL_INPUTS.index(k) for k in ("delta_s", "delta_r", "delta_rol")]
         # fin effectiveness per u^2, at the design speed
@@ -327,6 +332,8 @@ class SlidingModeController:
         nu_dot = nu_dot + d
         err = self.errors(y, ref, c[3:] if g.flow_turn_feedforward else None, h)
         S = {m: self.surfaces[m].S[0] for m in err}
+        if self.after_go_around:
+            S["steer"] = self._retry_steer.S[0]
         s = {m: float(S[m] @ err[m][0]) for m in err}
         s_dot_des = {m: -g.mode(m).lam * s[m] - g.mode(m).r * boundary_sat(s[m] / g.mode(m).phi)
                      for m in s}
