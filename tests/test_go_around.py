@@ -1,0 +1,41 @@
+"""A missed approach comes in again on gentler steering (issue 10 C, fourth pass), through the FMUs.
+
+The five runs of ``campaigns/envelope.toml`` (seed 10) that were not captured within three
+attempts before the change: all in the heavy, low-lift corner (added mass x1.1-1.2, lift
+x0.81-0.94) in a 6-8 s swell, where the steer mode's poles drive the hull into a yaw limit
+cycle at the fins' stall limits.  Each is flown twice, judged by the launcher: with the
+shipped ``retry_steer_pole1..3`` and with them set to the first approach's poles.
+"""
+from pathlib import Path
+
+from auvdock.campaign import _one_blas_thread, _run_local, load_spec
+from auvdock_smc.parameters import DEFAULT_GAINS
+
+SPEC = Path(__file__).resolve().parents[1] / "campaigns" / "envelope.toml"
+HARD = (178, 296, 828, 882, 997)
+
+
+def _within_3(row):
+    return bool(row["captured"]) and row["attempts"] <= 3
+
+
+def test_gentler_go_around_captures_the_heavy_corner_within_three_attempts(built):
+    spec = load_spec(SPEC)
+    ssps = {n: str(built[n]) for n in ("docking", "homing-docking")}
+    same = {f"controller.retry_steer_pole{k + 1}": p for k, p in enumerate(DEFAULT_GAINS.steer.poles)}
+    results = {}
+    _one_blas_thread()          # as the campaign's workers: the same flights bit for bit
+    for name, over in (("gentle", {}), ("same", same)):
+        rows = []
+        _run_local([dict(system=spec.system, inputs=spec.inputs, seed=10, index=i, ssps=ssps,
+                         overrides={**spec.overrides, **over}) for i in HARD], 2, rows.append)
+        assert all(r["error"] == "" for r in rows), [r["error"] for r in rows]
+        results[name] = {r["index"]: r for r in rows}
+    gentle = sum(_within_3(r) for r in results["gentle"].values())
+    same = sum(_within_3(r) for r in results["same"].values())
+    # the first approaches are the same flights; only what follows a go-around differs
+    for i in HARD:
+        assert results["gentle"][i]["first_attempt_captured"] == results["same"][i]["first_attempt_captured"]
+    # all five missed within three on the first approach's poles (the shipped campaign
+    # before the change); at least four of five come in on the gentler ones
+    assert same <= 1 and gentle >= 4, (gentle, same)
