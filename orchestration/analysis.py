@@ -285,7 +285,7 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
         # the steer surface a missed approach switches to (SmcGains.retry_steer_poles)
         steer = next(m for m in MODES if m.name == "steer")
         surfaces.append((steer, replace(gains.steer, poles=tuple(gains.retry_steer_poles)),
-                         ctrl._retry_steer, "steer_after_go_around"))
+                         ctrl.retry_steer_surface, "steer_after_go_around"))
     for mode, mg, surf, name in surfaces:
         sys_m = _mode_ss(sys_full, mode, mg.integral)
         A, B = np.asarray(sys_m.A), np.asarray(sys_m.B)

@@ -51,7 +51,7 @@ def test_after_a_go_around_the_steer_mode_slides_on_the_retry_poles(ctrl):
     """The surface a missed approach switches to places SmcGains.retry_steer_poles; the
     first approach's surface stays on the steer poles, and the other modes do not change."""
     first = np.linalg.eigvals(ctrl.surfaces["steer"].A11_bar).real
-    retry = np.linalg.eigvals(ctrl._retry_steer.A11_bar).real
+    retry = np.linalg.eigvals(ctrl.retry_steer_surface.A11_bar).real
     assert sorted(first) == pytest.approx(sorted(DEFAULT_GAINS.steer.poles))
     assert sorted(retry) == pytest.approx(sorted(DEFAULT_GAINS.retry_steer_poles))
     assert max(retry) > max(first)          # slower: the retry comes in gentler

@@ -120,6 +120,16 @@ class SlidingModeController:
     model : DesignModel, optional
         The model used for the equivalent control and the design (default:
         the identified one the controller ships, ``load_design_model()``).
+
+    Attributes
+    ----------
+    surfaces : dict
+        The SurfaceDesign of each mode.
+    retry_steer_surface : SurfaceDesign
+        The steer mode's surface on ``gains.retry_steer_poles``.
+    after_go_around : bool
+        Set by the host once an approach was missed: the steer mode then slides
+        on ``retry_steer_surface``.
     """
 
     def __init__(self, gains=DEFAULT_GAINS, model=None):
@@ -136,7 +146,8 @@ class SlidingModeController:
                 A_m, B_m, gains.mode(mode.name).poles, rate_index=mode.states.index(mode.rate))
             if mode.name == "steer":
                 poles = gains.retry_steer_poles or gains.steer.poles
-                self._retry_steer = sliding_surface(A_m, B_m, poles, rate_index=mode.states.index(mode.rate))
+                self.retry_steer_surface = sliding_surface(A_m, B_m, poles,
+                                                           rate_index=mode.states.index(mode.rate))
         # after a go-around the steer mode slides on the retry poles (SmcGains.retry_steer_poles)
         self.after_go_around = False
         self._k_alpha, self._k_beta = self._quasi_steady_flow_angles()
@@ -333,7 +344,7 @@ class SlidingModeController:
         err = self.errors(y, ref, c[3:] if g.flow_turn_feedforward else None, h)
         S = {m: self.surfaces[m].S[0] for m in err}
         if self.after_go_around:
-            S["steer"] = self._retry_steer.S[0]
+            S["steer"] = self.retry_steer_surface.S[0]
         s = {m: float(S[m] @ err[m][0]) for m in err}
         s_dot_des = {m: -g.mode(m).lam * s[m] - g.mode(m).r * boundary_sat(s[m] / g.mode(m).phi)
                      for m in s}
