@@ -36,6 +36,7 @@ def test_gentler_go_around_captures_the_heavy_corner_within_three_attempts(built
     # the first approaches are the same flights; only what follows a go-around differs
     for i in HARD:
         assert results["gentle"][i]["first_attempt_captured"] == results["same"][i]["first_attempt_captured"]
-    # all five missed within three on the first approach's poles (the shipped campaign
-    # before the change); at least four of five come in on the gentler ones
-    assert same <= 1 and gentle >= 4, (gentle, same)
+    # on the first approach's poles all five missed three times before the nose's trim
+    # pitch was fed (fix 13), two come in with it; the gentler poles bring in at least four,
+    # and at least two more than the first approach's poles do
+    assert gentle >= 4 and gentle - same >= 2, (gentle, same)

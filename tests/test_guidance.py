@@ -49,6 +49,34 @@ def test_stage1_prediction_converges():
     assert expected[2] == pytest.approx(10.0, abs=1e-9)     # the heave's mean is Z0
 
 
+@pytest.mark.parametrize("alpha_deg", [-0.9, 2.0])
+def test_nose_shift_pitches_the_hull_by_its_trim_angle_of_attack(alpha_deg):
+    """In still water on a still axis the hull's x axis is pitched from the axis by its trim
+    angle of attack: the nose is nose_offset * sin(alpha) above the CB's track (below for a
+    nose-down trim), and the CB flies that far the other way; across the axis it is 0."""
+    a = math.radians(alpha_deg)
+    lm = LauncherMotion(X0=10.0, Z0=10.0)
+    L = LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.3)
+    shift = DockingGuidance(GuidanceParams(trim_alpha=a), Phase.STAGE1)._nose_shift(L, 2.0, np.zeros(3))
+    x_n = GuidanceParams().nose_offset
+    assert shift[2] == pytest.approx(-x_n * math.sin(a), abs=1e-12)      # NED: up is -z
+    assert shift @ L.axis == pytest.approx(0.0, abs=1e-12)
+    assert np.hypot(shift[0], shift[1]) == pytest.approx(0.0, abs=1e-12)
+    # and in a cross current the crab is kept: the pitch only tilts the hull
+    c = np.array([0.0, 0.0, 0.0]) - 0.3 * np.array([-math.sin(0.3), math.cos(0.3), 0.0])
+    level = DockingGuidance(GuidanceParams(), Phase.STAGE1)._nose_shift(L, 2.0, c)
+    tilted = DockingGuidance(GuidanceParams(trim_alpha=a), Phase.STAGE1)._nose_shift(L, 2.0, c)
+    assert np.hypot(*tilted[:2]) == pytest.approx(np.hypot(*level[:2]) * math.cos(a), rel=1e-9)
+
+
+def test_the_design_models_trim_holds_depth_nose_down_about_a_degree():
+    from auvdock_smc.design_model import load_design_model
+    trim = load_design_model().trim_at_speed(2.2)
+    alpha = math.atan2(trim.w, trim.u)
+    # REMUS is slightly buoyant: it holds depth nose down, about a degree at 2.2 m/s
+    assert -1.5 < math.degrees(alpha) < -0.5
+
+
 @pytest.mark.parametrize("rho, offset", [(6.0, 30.0), (12.0, 45.0)])
 def test_judgement_sends_a_bad_start_on_a_go_around(rho, offset):
     g = DockingGuidance(GuidanceParams(retry_rho=rho, retry_offset=offset), Phase.STAGE1)

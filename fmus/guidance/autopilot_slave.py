@@ -181,6 +181,12 @@ class AutopilotSlave(CheckedSlave):
         """The commands before the first step."""
         return np.zeros(4)
 
+    def trim_angle_of_attack(self, u):
+        """The hull's angle of attack in straight level trim at u [m/s] by the autopilot's own
+        design model, atan2(w, u) [rad] (the guidance puts the nose on the axis with it); 0 if
+        the control law has no such model."""
+        return 0.0
+
     # -- FMI model hooks ------------------------------------------------------------------
     def initialize(self, start_time):
         self._ctrl = self.make_control_law()
@@ -189,6 +195,7 @@ class AutopilotSlave(CheckedSlave):
         if self.mode == 1:
             gp = replace(GuidanceParams(), slice_work=int(self.slice_work),
                          stage1_maxiter=int(self.stage1_maxiter), nose_follows_flow=bool(self.follow_flow),
+                         trim_alpha=self.trim_angle_of_attack(self.u_dock),
                          **{n: getattr(self, n) for n, *_ in GUIDANCE_PARAMETERS})
             self._guidance = DockingGuidance(gp, Phase(self.start_phase))
             self._phase = self.start_phase

@@ -121,6 +121,11 @@ class GuidanceParams:
     # heave's mean and phase come from the launcher's vz (see _observe)
     heave_period: float = 7.0
     nose_offset: float = NOSE_OFFSET   # nose ahead of the CB [m] (Prestero, auvdock_fmu_base.vehicle)
+    # the hull's angle of attack in straight level trim at the docking speed,
+    # atan2(w, u) of the autopilot's design model [rad]: its x axis is pitched
+    # this much from its velocity through the water (-0.9 deg at 2.2 m/s, the
+    # slightly buoyant REMUS flies nose down: its nose 0.9 cm below the track)
+    trim_alpha: float = 0.0
     # the nose's offset across the axis follows the water's velocity now and
     # its rate is fed forward (True), or stays as the stage-1 plan computed it
     # until stage 2 (False): in a swell the hull's angle to the axis swings
@@ -476,16 +481,23 @@ class DockingGuidance:
         11 cm at 10 deg.  The CB tracks the axis moved back by this offset, so
         the nose flies the axis.  It is computed from the references and the
         water's velocity, not the measured attitude: feeding the attitude back
-        into the reference destabilises the steering.
+        into the reference destabilises the steering.  The hull is pitched
+        from that velocity by its trim angle of attack (``trim_alpha``).
         """
         axis = launcher.axis
         n = unit(self._ground_velocity(launcher, u) - np.asarray(current, float))
+        if self.p.trim_alpha:
+            # in the vertical plane of n: hull x = cos(a) n + sin(a) e, e the "up" normal to n
+            up = np.array([0.0, 0.0, -1.0])
+            e = unit(up - (up @ n) * n)
+            n = math.cos(self.p.trim_alpha) * n + math.sin(self.p.trim_alpha) * e
         return self.p.nose_offset * (n - (n @ axis) * axis)
 
     def _nose_shift_rate(self, launcher, u):
         """The rate of :meth:`_nose_shift` [m/s, NED] as the water accelerates (a wave).
 
-        The hull's direction n = unit(v_g - c) turns at n_dot = -(I - n n^T) c_dot / |v_g - c|.
+        The hull's direction n = unit(v_g - c) turns at n_dot = -(I - n n^T) c_dot / |v_g - c|
+        (its trim pitch from n, a degree, is left out of the rate: a 2 % term).
         """
         if not self.p.nose_follows_flow:
             return np.zeros(3)

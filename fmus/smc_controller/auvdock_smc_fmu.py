@@ -1,5 +1,6 @@
 # auvdock_smc_fmu.py - pythonfmu shell of the sliding-mode autopilot; no control law here
 """SmcController FMU: four-mode SMC (paper sec. 3), one update per communication step (10 Hz)."""
+import math
 from dataclasses import replace
 
 from pythonfmu import DefaultExperiment, Fmi2Causality
@@ -75,6 +76,10 @@ class SmcController(AutopilotSlave):
 
     def initial_commands(self):
         return self._ctrl.applied.copy()
+
+    def trim_angle_of_attack(self, u):
+        trim = self._ctrl.model.trim_at_speed(u)
+        return math.atan2(trim.w, trim.u)
 
     def control(self, y, ref, h, current, current_rate):
         # a missed approach: the next one comes in on the gentler steer poles
