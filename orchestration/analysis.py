@@ -25,11 +25,10 @@ the implemented controller (its integrals and actuator estimate included) with
 the ZOH-discretised 16-state plant, at the plant's trim.
 """
 import copy
+from dataclasses import replace
 import itertools
 
 import control as ct
-from dataclasses import replace
-
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative

@@ -156,4 +156,3 @@ def test_both_controllers_side_by_side(built, tmp_path, capsys):
     table = (tmp_path / "c" / "comparison.md").read_text()
     assert "| first attempt captured |" in table and "smc" in table and "pid" in table
     assert (tmp_path / "c" / "comparison.png").stat().st_size > 10_000
-

@@ -69,12 +69,23 @@ def test_nose_shift_pitches_the_hull_by_its_trim_angle_of_attack(alpha_deg):
     assert np.hypot(*tilted[:2]) == pytest.approx(np.hypot(*level[:2]) * math.cos(a), rel=1e-9)
 
 
-def test_the_design_models_trim_holds_depth_nose_down_about_a_degree():
+def test_the_autopilots_give_their_guidance_the_trim_angle_of_attack():
+    """The SMC shell hands its guidance its own design model's trim angle of attack at the
+    docking speed; the PID, which has no such model, hands it 0."""
+    from auvdock_pid.auvdock_pid_fmu import PidController
+    from auvdock_smc.auvdock_smc_fmu import SmcController
     from auvdock_smc.design_model import load_design_model
+    alphas = {}
+    for cls in (SmcController, PidController):
+        slave = cls(instance_name="t", resources="/tmp", visible=False)
+        slave.mode, slave.u_dock = 1, 2.2
+        slave.initialize(0.0)
+        alphas[cls.__name__] = slave._guidance.p.trim_alpha
     trim = load_design_model().trim_at_speed(2.2)
-    alpha = math.atan2(trim.w, trim.u)
+    assert alphas["SmcController"] == pytest.approx(math.atan2(trim.w, trim.u), abs=1e-12)
     # REMUS is slightly buoyant: it holds depth nose down, about a degree at 2.2 m/s
-    assert -1.5 < math.degrees(alpha) < -0.5
+    assert -1.5 < math.degrees(alphas["SmcController"]) < -0.5
+    assert alphas["PidController"] == 0.0
 
 
 @pytest.mark.parametrize("rho, offset", [(6.0, 30.0), (12.0, 45.0)])
