@@ -220,9 +220,9 @@ def run_task(task):
 
 
 # ---------------------------------------------------------------------------- runners
-def _tasks(spec, ssps, runs, seed):
-    return [dict(system=spec.system, inputs=spec.inputs, seed=seed, index=i, ssps=ssps,
-                 overrides=spec.overrides or {}) for i in range(runs)]
+def _tasks(spec, ssps, indices, seed, overrides=None):
+    return [dict(system=spec.system, inputs=spec.inputs, seed=seed, index=int(i), ssps=ssps,
+                 overrides={**(spec.overrides or {}), **(overrides or {})}) for i in indices]
 
 
 class _Progress:
@@ -286,6 +286,31 @@ def _run_dask(tasks, workers, on_row, scheduler=None):
             cluster.close()
 
 
+def run_indices(spec, ssps, indices, seed=None, overrides=None, workers=2):
+    """Run some of a campaign's runs, each as the campaign would; returns their rows in index order.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+    ssps : dict
+        SSP name -> path of the built archives the campaign system uses.
+    indices : iterable of int
+        The runs: each is reproducible from (spec, seed, index).
+    seed : int, optional
+        Overrides the spec's.
+    overrides : dict, optional
+        ``instance.variable`` -> value, on top of the spec's ``[overrides]``.
+    workers : int
+        Processes of the local pool.
+    """
+    seed = spec.seed if seed is None else int(seed)
+    _one_blas_thread()     # as run_campaign: the same flights bit for bit
+    rows = []
+    _run_local(_tasks(spec, {k: str(v) for k, v in ssps.items()}, indices, seed, overrides),
+               workers, rows.append)
+    return sorted(rows, key=lambda r: r["index"])
+
+
 def run_campaign(spec, out_dir, ssps, runs=None, workers=2, dask=False, scheduler=None, seed=None,
                  progress=True):
     """Run a campaign; write runs.parquet, summary.json, failures.csv, envelope.png into ``out_dir``.
@@ -318,7 +343,7 @@ def run_campaign(spec, out_dir, ssps, runs=None, workers=2, dask=False, schedule
             "ssps": {k: str(Path(v).resolve()) for k, v in ssps.items()},
             "runner": "dask-scheduler" if scheduler else ("dask-local" if dask else "process-pool"),
             "workers": workers, "machine": _machine()}
-    tasks = _tasks(spec, meta["ssps"], runs, seed)
+    tasks = _tasks(spec, meta["ssps"], range(runs), seed)
     rows = []
     bar = _Progress(runs, CAMPAIGN_SYSTEMS[spec.system].success) if progress else None
 
@@ -448,7 +473,10 @@ def read_runs(out_dir):
 
 def stored_ssps(campaign_dir):
     """(system, {name: SSP path}) recorded by a campaign, with None for the paths if any is gone."""
-    meta = json.loads((Path(campaign_dir) / "summary.json").read_text())
+    return _stored_ssps(json.loads((Path(campaign_dir) / "summary.json").read_text()))
+
+
+def _stored_ssps(meta):
     ssps = meta.get("ssps")
     if not isinstance(ssps, dict) or not all(Path(p).exists() for p in ssps.values()):
         ssps = None
@@ -464,7 +492,7 @@ def rerun(campaign_dir, index, out_dir, ssps=None):
     out_dir.mkdir(parents=True, exist_ok=True)
     meta = json.loads((campaign_dir / "summary.json").read_text())
     if ssps is None:
-        ssps = stored_ssps(campaign_dir)[1]
+        ssps = _stored_ssps(meta)[1]
     if ssps is None:
         raise FileNotFoundError(f"{campaign_dir}: the SSPs this campaign recorded are gone; pass ssps")
     spec = tomllib.loads((campaign_dir / "spec.toml").read_text())

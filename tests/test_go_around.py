@@ -8,7 +8,7 @@ shipped ``retry_steer_pole1..3`` and with them set to the first approach's poles
 """
 from pathlib import Path
 
-from auvdock.campaign import _one_blas_thread, _run_local, load_spec
+from auvdock.campaign import load_spec, run_indices
 from auvdock_smc.parameters import DEFAULT_GAINS
 
 SPEC = Path(__file__).resolve().parents[1] / "campaigns" / "envelope.toml"
@@ -24,11 +24,8 @@ def test_gentler_go_around_captures_the_heavy_corner_within_three_attempts(built
     ssps = {n: str(built[n]) for n in ("docking", "homing-docking")}
     same = {f"controller.retry_steer_pole{k + 1}": p for k, p in enumerate(DEFAULT_GAINS.steer.poles)}
     results = {}
-    _one_blas_thread()          # as the campaign's workers: the same flights bit for bit
     for name, over in (("gentle", {}), ("same", same)):
-        rows = []
-        _run_local([dict(system=spec.system, inputs=spec.inputs, seed=10, index=i, ssps=ssps,
-                         overrides={**spec.overrides, **over}) for i in HARD], 2, rows.append)
+        rows = run_indices(spec, ssps, HARD, seed=10, overrides=over)
         assert all(r["error"] == "" for r in rows), [r["error"] for r in rows]
         results[name] = {r["index"]: r for r in rows}
     gentle = sum(_within_3(r) for r in results["gentle"].values())
