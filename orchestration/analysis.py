@@ -285,6 +285,11 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
         steer = next(m for m in MODES if m.name == "steer")
         surfaces.append((steer, replace(gains.steer, poles=tuple(gains.retry_steer_poles)),
                          ctrl.retry_steer_surface, "steer_after_go_around"))
+    if gains.approach_dive and gains.approach_dive != gains.dive:
+        # the dive mode of an approach down the docking axis (SmcGains.approach_dive)
+        dive = next(m for m in MODES if m.name == "dive")
+        surfaces.append((dive, gains.approach_dive, ctrl.approach_dive_surface,
+                         "dive_on_axis_approach"))
     for mode, mg, surf, name in surfaces:
         sys_m = _mode_ss(sys_full, mode, mg.integral)
         A, B = np.asarray(sys_m.A), np.asarray(sys_m.B)

@@ -154,3 +154,35 @@ def test_stage2_aims_at_the_heave_where_the_nose_will_meet_it(phase_deg):
     assert ref.point[1] == pytest.approx(0.0, abs=1e-12)
     # the depth to aim at is a point, not a moving target: no heave rate is fed forward
     assert ref.velocity[2] == 0.0 and ref.acceleration[2] == 0.0
+
+
+def test_an_approach_down_the_axis_is_told_apart_from_a_docking_start():
+    """``log.axis_approach`` (the SMC's approach dive gains): set where a homing's path ends
+    on the axis and the run-in begins, kept through the stages, cleared by a go-around;
+    never set on a docking start."""
+    lm = LauncherMotion(X0=10.0, Z0=10.0)
+    L = LauncherState(docking_point(lm, 0.0), docking_velocity(lm, 0.0), 0.0)
+    start = DockingGuidance(GuidanceParams(), Phase.STAGE1)
+    start.reference(np.array([2.0, 0, 0, 0, 0, 0, 0.0, 0.0, 10.0, 0, 0, 0.0]), L, 0.1)
+    start.reference(np.array([2.0, 0, 0, 0, 0, 0, 0.2, 0.0, 10.0, 0, 0, 0.0]), L, 0.1)
+    assert start.log.phase == Phase.STAGE1 and not start.log.axis_approach
+
+    g = DockingGuidance(GuidanceParams(), Phase.HOMING)
+    y = np.array([2.0, 0, 0, 0, 0, 0, -90.0, -50.0, 10.0, 0, 0, 0.5])
+    for _ in range(100):
+        g.reference(y, L, 0.1)
+        if g.follower is not None:
+            break
+    assert g.log.phase == Phase.HOMING and not g.log.axis_approach
+    end = g.follower.end                      # the homing path's end, 30 m out on the axis
+    y_end = np.r_[2.0, np.zeros(5), end + np.array([0.05, 0.0, 0.0]), 0.0, 0.0, 0.0]
+    g.reference(y_end, L, 0.1)
+    assert g.log.phase == Phase.RUN_IN and g.log.axis_approach
+    y_10 = np.r_[2.0, np.zeros(5), [0.1, 0.0, 10.0], 0.0, 0.0, 0.0]    # 9.9 m in front
+    g.reference(y_10, L, 0.1)
+    g.finish_planning()
+    assert g.log.phase == Phase.STAGE1 and g.log.axis_approach
+    # a go-around: the next approach comes from a retry path, not yet settled on the axis
+    g._start_retry(y_10[6:9], np.array([1.0, 0.0, 0.0]), L)
+    g.finish_planning()
+    assert g.log.phase == Phase.RETRY and not g.log.axis_approach

@@ -47,6 +47,14 @@ def test_surface_places_the_sliding_poles():
     assert sorted(np.linalg.eigvals(A - B @ K).real) == pytest.approx([-3.0, -2.0, -1.0, -0.5])
 
 
+def _step(y, **flags):
+    """One update of a fresh controller with its switches (after_go_around, axis_approach) set."""
+    c = SlidingModeController()
+    for k, v in flags.items():
+        setattr(c, k, v)
+    return c.update(y, LineReference(2.0, 0.0, 10.0), 0.1)
+
+
 def test_after_a_go_around_the_steer_mode_slides_on_the_retry_poles(ctrl):
     """The surface a missed approach switches to places SmcGains.retry_steer_poles; the
     first approach's surface stays on the steer poles, and the other modes do not change."""
@@ -56,12 +64,29 @@ def test_after_a_go_around_the_steer_mode_slides_on_the_retry_poles(ctrl):
     assert sorted(retry) == pytest.approx(sorted(DEFAULT_GAINS.retry_steer_poles))
     assert max(retry) > max(first)          # slower: the retry comes in gentler
     y = np.r_[2.0, np.zeros(5), 0.0, 0.5, 10.0, 0.0, 0.0, 0.2]      # 0.5 m off, 11 deg off
-    c1, c2 = SlidingModeController(), SlidingModeController()
-    c2.after_go_around = True
-    _, s1 = c1.update(y, LineReference(2.0, 0.0, 10.0), 0.1)
-    _, s2 = c2.update(y, LineReference(2.0, 0.0, 10.0), 0.1)
+    _, s1 = _step(y)
+    _, s2 = _step(y, after_go_around=True)
     assert s1["steer"] != pytest.approx(s2["steer"], abs=1e-3)
     assert all(s1[m] == pytest.approx(s2[m]) for m in ("surge", "dive", "roll"))
+
+
+def test_on_an_axis_approach_the_dive_mode_slides_on_the_approach_gains(ctrl):
+    """The approach surface places SmcGains.approach_dive's poles (faster: the swell), with its
+    own switching gain; only the dive mode changes, only while axis_approach is set, and not
+    after a go-around."""
+    first = np.linalg.eigvals(ctrl.surfaces["dive"].A11_bar).real
+    approach = np.linalg.eigvals(ctrl.approach_dive_surface.A11_bar).real
+    assert sorted(first) == pytest.approx(sorted(DEFAULT_GAINS.dive.poles))
+    assert sorted(approach) == pytest.approx(sorted(DEFAULT_GAINS.approach_dive.poles))
+    assert min(approach) < min(first)
+    y = np.r_[2.0, np.zeros(5), 0.0, 0.3, 10.4, 0.0, 0.05, 0.1]     # 0.4 m deep, 0.3 m off
+    cmd1, s1 = _step(y)
+    cmd2, s2 = _step(y, axis_approach=True)
+    assert s1["dive"] != pytest.approx(s2["dive"], abs=1e-3)
+    assert all(s1[m] == pytest.approx(s2[m]) for m in ("surge", "steer", "roll"))
+    assert cmd1[2] != pytest.approx(cmd2[2], abs=1e-4)       # the stern planes act on it
+    _, s3 = _step(y, axis_approach=True, after_go_around=True)
+    assert s3["dive"] == pytest.approx(s1["dive"])
 
 
 def test_python_control_linearisation_matches_the_controllers(ctrl):
@@ -94,11 +119,13 @@ def test_control_law_equals_eq_3_11_in_regular_form(ctrl):
 
 def test_report_passes_for_shipped_gains(report):
     assert report["passed"]
-    assert set(report["modes"]) == {"surge", "dive", "steer", "roll", "steer_after_go_around"}
+    assert set(report["modes"]) == {"surge", "dive", "steer", "roll", "steer_after_go_around",
+                                    "dive_on_axis_approach"}
     for name, m in report["modes"].items():
         assert all(m["checks"].values()), name
-        poles = (DEFAULT_GAINS.retry_steer_poles if name == "steer_after_go_around"
-                 else DEFAULT_GAINS.mode(name).poles)
+        poles = {"steer_after_go_around": DEFAULT_GAINS.retry_steer_poles,
+                 "dive_on_axis_approach": DEFAULT_GAINS.approach_dive.poles}.get(name) \
+            or DEFAULT_GAINS.mode(name).poles
         assert sorted(m["sliding_eigenvalues"]) == pytest.approx(sorted(poles))
         assert m["discrete_spectral_radius"] < 0.99
     assert report["implemented_loop_spectral_radius"] < 0.99

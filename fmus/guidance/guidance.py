@@ -378,6 +378,10 @@ class GuidanceLog:
     attempts: int = 0
     judgement_failures: int = 0
     go_arounds: int = 0             # retry paths begun (a failed judgement or a missed cage)
+    # the approach came down the docking axis from the run-in (after a homing or a
+    # go-around), settled on it, not from a docking start: the autopilot may then fly
+    # its approach gains (auvdock_smc: SmcGains.approach_dive)
+    axis_approach: bool = False
     lateral_offset_at_mouth: float = math.nan      # nose off the axis at the funnel's mouth [m]
     hull_angle_at_docking: float = math.nan        # hull x axis to the docking axis [rad]
     plans: int = 0                  # paths planned (each a whole Fig. 5 prediction)
@@ -641,6 +645,7 @@ class DockingGuidance:
     def _start_retry(self, position, direction, launcher):
         self.log.phase = Phase.RETRY
         self.log.go_arounds += 1
+        self.log.axis_approach = False
         self._start_plan(position, direction, launcher, self.p.retry_offset, self.p.u_home,
                          ("line", position, direction, self.p.u_home, False), lead=self.p.plan_lead,
                          rho=self.p.retry_rho)
@@ -805,6 +810,7 @@ class DockingGuidance:
                 self.log.phase = Phase.STAGE2
         elif phase in (Phase.HOMING, Phase.RETRY) and self.follower.passed_end(pos):
             self.log.phase, self.follower = Phase.RUN_IN, None
+            self.log.axis_approach = True
 
     def _watch_entry(self, nose, hull_x, launcher):
         """Stages 1 and 2: the nose's offset at the funnel's mouth plane and the hull's angle at

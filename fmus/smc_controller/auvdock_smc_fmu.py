@@ -37,39 +37,46 @@ class SmcController(AutopilotSlave):
             setattr(self, name, getattr(g, name))
             self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
         for mode, _ in _SURFACES:
-            mg = g.mode(mode)
-            for k, pole in enumerate(mg.poles):
-                setattr(self, f"{mode}_pole{k + 1}", pole)
-                self.add_variable(f"{mode}_pole{k + 1}", causality=PAR, unit="1/s", vmin=-10.0,
-                                  vmax=10.0, description=f"sliding-dynamics pole {k + 1} of the {mode} mode")
+            self._declare_poles(mode, g.mode(mode).poles, f"of the {mode} mode")
             if mode == "steer":
-                for k, pole in enumerate(g.retry_steer_poles):
-                    setattr(self, f"retry_steer_pole{k + 1}", pole)
-                    self.add_variable(f"retry_steer_pole{k + 1}", causality=PAR, unit="1/s",
-                                      vmin=-10.0, vmax=10.0,
-                                      description=f"sliding-dynamics pole {k + 1} of the steer mode "
-                                                  "after a go-around")
-            for attr, text, unit in (("lam", "reaching rate (Phi = -lam)", "1/s"),
-                                     ("r", "switching gain, eq. 3.12", None),
-                                     ("phi", "boundary-layer half-width", None)):
-                setattr(self, f"{mode}_{attr}", getattr(mg, attr))
-                self.add_variable(f"{mode}_{attr}", causality=PAR, unit=unit, vmin=0.0, vmax=100.0,
-                                  description=f"{text} of the {mode} mode")
+                self._declare_poles("retry_steer", g.retry_steer_poles,
+                                    "of the steer mode after a go-around")
+            self._declare_mode_gains(mode, g.mode(mode), f"of the {mode} mode")
+        # the dive mode of an approach down the docking axis from the run-in
+        text = ("of the dive mode on an approach down the docking axis from the run-in, "
+                "before any go-around")
+        self._declare_poles("approach_dive", g.approach_dive.poles, text)
+        self._declare_mode_gains("approach_dive", g.approach_dive, text)
+
+    def _declare_poles(self, prefix, poles, text):
+        for k, pole in enumerate(poles):
+            setattr(self, f"{prefix}_pole{k + 1}", pole)
+            self.add_variable(f"{prefix}_pole{k + 1}", causality=PAR, unit="1/s", vmin=-10.0,
+                              vmax=10.0, description=f"sliding-dynamics pole {k + 1} {text}")
+
+    def _declare_mode_gains(self, prefix, mg, text):
+        for attr, what, unit in (("lam", "reaching rate (Phi = -lam)", "1/s"),
+                                 ("r", "switching gain, eq. 3.12", None),
+                                 ("phi", "boundary-layer half-width", None)):
+            setattr(self, f"{prefix}_{attr}", getattr(mg, attr))
+            self.add_variable(f"{prefix}_{attr}", causality=PAR, unit=unit, vmin=0.0, vmax=100.0,
+                              description=f"{what} {text}")
+
+    def _mode_gains(self, prefix, mg):
+        poles = tuple(getattr(self, f"{prefix}_pole{k + 1}") for k in range(len(mg.poles)))
+        return ModeGains(poles, getattr(self, f"{prefix}_lam"), getattr(self, f"{prefix}_r"),
+                         getattr(self, f"{prefix}_phi"), mg.integral)
 
     def _gains(self):
         g = replace(DEFAULT_GAINS, u_design=self.u_design, e_max=self.e_max, e_int=self.e_int,
                     flow_turn_feedforward=bool(self.follow_flow))
-        for mode, _ in _SURFACES:
-            mg = g.mode(mode)
-            poles = tuple(getattr(self, f"{mode}_pole{k + 1}") for k in range(len(mg.poles)))
-            g = replace(g, **{mode: ModeGains(poles, getattr(self, f"{mode}_lam"),
-                                              getattr(self, f"{mode}_r"),
-                                              getattr(self, f"{mode}_phi"), mg.integral)})
+        g = replace(g, approach_dive=self._mode_gains("approach_dive", g.approach_dive),
+                    **{mode: self._mode_gains(mode, g.mode(mode)) for mode, _ in _SURFACES})
         return replace(g, retry_steer_poles=tuple(getattr(self, f"retry_steer_pole{k + 1}")
                                                   for k in range(len(g.retry_steer_poles))))
 
     def make_control_law(self):
-        for mode, _ in _SURFACES:
+        for mode in [m for m, _ in _SURFACES] + ["approach_dive"]:
             if getattr(self, f"{mode}_phi") <= 0.0:
                 raise ValueError(f"{mode}_phi must be > 0")
         return SlidingModeController(self._gains())
@@ -83,6 +90,9 @@ class SmcController(AutopilotSlave):
 
     def control(self, y, ref, h, current, current_rate):
         # a missed approach: the next one comes in on the gentler steer poles
-        self._ctrl.after_go_around = self._guidance is not None and self._guidance.log.go_arounds > 0
+        # and an approach down the docking axis, settled on it, on the faster dive poles
+        log = None if self._guidance is None else self._guidance.log
+        self._ctrl.after_go_around = log is not None and log.go_arounds > 0
+        self._ctrl.axis_approach = log is not None and log.axis_approach
         cmd, self._s = self._ctrl.update(y, ref, h, current, current_rate)
         return cmd

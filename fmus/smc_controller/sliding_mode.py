@@ -127,9 +127,16 @@ class SlidingModeController:
         The SurfaceDesign of each mode.
     retry_steer_surface : SurfaceDesign
         The steer mode's surface on ``gains.retry_steer_poles``.
+    approach_dive_surface : SurfaceDesign
+        The dive mode's surface on ``gains.approach_dive``'s poles.
     after_go_around : bool
         Set by the host once an approach was missed: the steer mode then slides
         on ``retry_steer_surface``.
+    axis_approach : bool
+        Set by the host while the vehicle approaches down the docking axis from
+        the run-in: the dive mode then slides on ``approach_dive_surface``, with
+        ``gains.approach_dive``'s reaching law, unless an approach was missed
+        before (``after_go_around``: then the first approach's dive gains).
     """
 
     def __init__(self, gains=DEFAULT_GAINS, model=None):
@@ -148,8 +155,15 @@ class SlidingModeController:
                 poles = gains.retry_steer_poles or gains.steer.poles
                 self.retry_steer_surface = sliding_surface(A_m, B_m, poles,
                                                            rate_index=mode.states.index(mode.rate))
+            if mode.name == "dive":
+                poles = (gains.approach_dive or gains.dive).poles
+                self.approach_dive_surface = sliding_surface(A_m, B_m, poles,
+                                                             rate_index=mode.states.index(mode.rate))
         # after a go-around the steer mode slides on the retry poles (SmcGains.retry_steer_poles)
         self.after_go_around = False
+        # on an approach down the docking axis the dive mode slides on the approach
+        # surface, with its gains (SmcGains.approach_dive)
+        self.axis_approach = False
         self._k_alpha, self._k_beta = self._quasi_steady_flow_angles()
         fin_cols = [CONTROL_INPUTS.index(k) for k in ("delta_s", "delta_r", "delta_rol")]
         # fin effectiveness per u^2, at the design speed
@@ -345,9 +359,11 @@ class SlidingModeController:
         S = {m: self.surfaces[m].S[0] for m in err}
         if self.after_go_around:
             S["steer"] = self.retry_steer_surface.S[0]
+        mg = {m: g.mode(m) for m in err}
+        if self.axis_approach and not self.after_go_around and g.approach_dive:
+            S["dive"], mg["dive"] = self.approach_dive_surface.S[0], g.approach_dive
         s = {m: float(S[m] @ err[m][0]) for m in err}
-        s_dot_des = {m: -g.mode(m).lam * s[m] - g.mode(m).r * boundary_sat(s[m] / g.mode(m).phi)
-                     for m in s}
+        s_dot_des = {m: -mg[m].lam * s[m] - mg[m].r * boundary_sat(s[m] / mg[m].phi) for m in s}
         # s_dot = S . e_dot: the body-velocity entries come from the model,
         # nu_dot0 + B (delta - delta_est); the others are known kinematics
         nu_row = {m: S[m] @ err[m][3] for m in err}    # s_dot = nu_row . nu_dot + known
