@@ -467,6 +467,13 @@ def _docking_campaign_config(s):
     if navigation == "sensors":
         over["navigation.heave_period"] = T
         over["navigation.seed"] = int(s.get("navigation_seed", 0.0))
+        if s.get("wave_amplitude", 0.0) > 0.0:
+            # the swell's period and direction from a sea-state report (the support ship's wave
+            # buoy), as the heave's period; the water filter then models the orbital velocity
+            # (auvdock_navigation.estimator): 100 envelope.toml draws, 69 -> 89 % at the first
+            # attempt, 88 -> 100 % within 3, median miss 24.2 -> 12.8 cm
+            over["navigation.wave_period"] = over["launcher.wave_period"]
+            over["navigation.wave_direction"] = over["launcher.wave_direction"] % (2 * math.pi)
     start = s.get("start", "docking")
     current = np.array([cs * math.cos(cd), cs * math.sin(cd), s.get("current_down", 0.0)])
     u = s.get("start_speed", 2.0)
@@ -499,6 +506,13 @@ def _docking_campaign_config(s):
         raise ValueError(f"controller must be 'smc' or 'pid', not {controller!r}")
     if controller == "pid":
         ssp += "-pid"
+    elif "navigation.wave_period" in over:
+        # told the swell, the navigation estimates the water's rate without the constant-
+        # velocity filter's lag, and the SMC takes it forward as on the truth (its -nav SSPs
+        # leave follow_flow off: without a swell the filter's rate is only noise).  On 100
+        # envelope.toml draws (seed 10): median miss 12.8 -> 7.1 cm, 89 and 88 % at the first
+        # attempt (issue 11 C)
+        over["controller.follow_flow"] = True
     x0 = trim.state(X=X, Y=Y, Z=Z, psi=psi)
     x0[10] += dtheta
     # the plant's velocities are over ground, in body axes: through the water

@@ -156,3 +156,21 @@ def test_both_controllers_side_by_side(built, tmp_path, capsys):
     table = (tmp_path / "c" / "comparison.md").read_text()
     assert "| first attempt captured |" in table and "smc" in table and "pid" in table
     assert (tmp_path / "c" / "comparison.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("navigation, controller, wave, told", [
+    ("sensors", "smc", 0.5, True), ("sensors", "pid", 0.5, True), ("sensors", "smc", 0.0, False),
+    ("perfect", "smc", 0.5, False)])
+def test_a_navigated_run_in_a_swell_is_told_its_sea_state(navigation, controller, wave, told):
+    """On the sensors in a swell the navigation gets the swell's period and direction (a
+    sea-state report, as the heave's period), and the SMC then feeds the water's rate forward;
+    the PID never does (a disturbance to its loops), and the truth feed is left as it was."""
+    from auvdock.scenarios import CAMPAIGN_SYSTEMS
+    sample = {"start": "homing", "navigation": navigation, "controller": controller,
+              "wave_amplitude": wave, "wave_period": 7.5, "wave_direction_deg": -120.0}
+    over = CAMPAIGN_SYSTEMS["docking"].configure(sample).overrides
+    assert ("navigation.wave_period" in over) == told
+    if told:
+        assert over["navigation.wave_period"] == over["launcher.wave_period"] == 7.5
+        assert over["navigation.wave_direction"] == pytest.approx(math.radians(240.0))
+    assert over.get("controller.follow_flow", False) == (told and controller == "smc")

@@ -197,6 +197,39 @@ def test_filter_tracks_the_station_at_close_range(navigation):
     assert column(rows, "camera_fixes")[-1] > 0.8 * (1 - P.camera_dropout) * 40 / P.camera_period
 
 
+def test_told_the_swell_the_water_filter_follows_its_orbital_velocity(navigation):
+    """A 0.5 m, 8 s swell travelling toward 060 deg (0.26 m/s of orbital velocity at 10 m) over
+    the straight run's current: told the swell's period and direction (a sea-state report), the
+    water filter estimates the velocity and its local rate as a mean plus an oscillator at the
+    frequency the vehicle meets the swell; untold, its constant-velocity model lags them."""
+    from auvdock_launcher.current import CurrentField, water_acceleration, water_velocity
+    field = CurrentField(0.1, -0.2, 0.0, 0.5, 8.0, math.radians(60.0))
+
+    def truth(t):
+        v = straight_run(t)
+        at = (field, t, v["X"], v["Y"], v["Z"])
+        c, a = water_velocity(*at), water_acceleration(*at)
+        v.update(zip(("current_x", "current_y", "current_z"), c))
+        v.update(zip(("current_dot_x", "current_dot_y", "current_dot_z"), a))
+        return v
+    t = np.arange(600) * H
+    late = t >= 30.0
+    true = np.array([[truth(tk)[n] for n in NAVIGATED] for tk in t])
+    errors = {}
+    for told in (True, False):
+        params = {"wave_period": 8.0, "wave_direction": math.radians(60.0)} if told else {}
+        rows = fly(navigation(**params), truth, 600, OUT)
+        e = lambda n: column(rows, navigated(n)) - true[:, NAVIGATED.index(n)]  # noqa: E731
+        rms = lambda names: float(np.sqrt(np.mean(sum(e(n)[late] ** 2 for n in names))))  # noqa: E731
+        errors[told] = (rms(("current_x", "current_y", "current_z")),
+                        rms(("current_dot_x", "current_dot_y", "current_dot_z")))
+    # told: the water track's 2 cm/s pings at 5 Hz, filtered (measured 1.6 cm/s over the three
+    # axes, and 0.009 m/s^2), against an orbital velocity of 0.26 m/s and a rate of 0.2 m/s^2;
+    # untold: 7.8 cm/s and 0.14 m/s^2
+    assert errors[True][0] < 0.025 and errors[True][1] < 0.03, errors
+    assert errors[False][0] > 2 * errors[True][0] and errors[False][1] > 2 * errors[True][1], errors
+
+
 def test_perfect_passes_the_truth(navigation):
     inst = navigation(perfect=True)
     rows = fly(inst, straight_run, 50, [navigated(n) for n in NAVIGATED])

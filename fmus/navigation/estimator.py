@@ -61,6 +61,17 @@ _Q_CURRENT = 1e-5           # current filter, white rate of the water accelerati
 # measurements out (the estimate ran away: 29 of 40 envelope runs failed).
 _NIS_TAU = 3.0
 _Q_CURRENT_MAX = 0.05
+# The swell, where a sea-state report gives its period (wave_period > 0): per axis the
+# water velocity is a mean plus the swell's orbital velocity, an oscillator [p, s] at the
+# frequency the vehicle meets it, omega_e = omega - k d.V (k = omega^2 / g in deep water,
+# d the direction the swell travels, V the vehicle's ground velocity: +-18 % at 2 m/s in a
+# 7 s swell).  Along the path p' = omega_e s; the water's local rate, which the autopilot's
+# model takes, is omega s.  A random-walk mean and a slowly wandering oscillator: the
+# filter follows the orbital velocity without the lag of the constant-velocity model.
+_Q_MEAN = 1e-5              # the mean's random walk [(m/s)^2/s]
+_Q_ORBITAL = 1e-4           # the oscillator's random walk [(m/s)^2/s] (depth, the report's error)
+_ORBITAL_PRIOR = 0.3        # 1 sigma of each oscillator state at t0 [m/s]
+_G = 9.81                   # [m/s^2], deep-water dispersion omega^2 = g k
 _Q_POSITION = 1e-4          # dead-reckoning random walk [m^2/s] (compass bias, DVL scale)
 N = 10                      # the EKF's states
 _Q_DRIFT = 2.5e-5           # the station's drift velocity random walk [(m/s)^2/s]
@@ -105,10 +116,20 @@ def _cv_predict(x, P, h, q):
     return x @ F.T, F @ P @ F.T + Q
 
 
-def _cv_update(x, P, z, sigma, delay):
-    """Per axis: a measurement z of the value ``delay`` seconds ago (H = [1, -delay]), not gated
-    (a gated-out direct measurement would leave the rate integrating unchecked); the NIS per axis."""
-    H = np.array([[1.0, -delay]])
+def _swell_predict(x, P, h, omega_e, scale):
+    """[mean, p, s] per row: the mean a random walk, (p, s) an oscillator at omega_e
+    (p' = omega_e s, s' = -omega_e p), their process noise times ``scale``."""
+    c, sn = math.cos(omega_e * h), math.sin(omega_e * h)
+    F = np.array([[1.0, 0.0, 0.0], [0.0, c, sn], [0.0, -sn, c]])
+    Q = scale * h * np.diag([_Q_MEAN, _Q_ORBITAL, _Q_ORBITAL])
+    return x @ F.T, F @ P @ F.T + Q
+
+
+def _water_update(x, P, z, sigma, H):
+    """Per axis: a measurement z = H x of the water's velocity some time ago (``H``, one row), not
+    gated (a gated-out direct measurement would leave the rate integrating unchecked); the NIS
+    per axis."""
+    H = np.atleast_2d(H)
     R = np.array([[sigma ** 2]])
     nis = np.zeros(len(x))
     for i in range(len(x)):
@@ -176,9 +197,16 @@ class Navigator:
         self.bias["imu"] = p.imu_accel_bias * bias_draws(s, "imu", 3)
         self._imu_prev = (self.t, tr.nu[0:3].copy())   # the IMU integrates from here
         c0 = rotation_zyx(*self.att[0:3]) @ (v_bt - v_wt)
-        self.cur = np.column_stack([c0, np.zeros(3)])
         self.cur_nis = np.ones(3)    # the current filter's mean NIS per axis (its adaptation)
-        self.Pc = np.array([np.diag([max(p.dvl_water_noise, 1e-3) ** 2, 0.01]) for _ in range(3)])
+        var0 = max(p.dvl_water_noise, 1e-3) ** 2
+        if p.wave_period > 0.0:      # [mean, p, s] per axis, see _Q_MEAN
+            self.cur = np.column_stack([c0, np.zeros(3), np.zeros(3)])
+            self.Pc = np.array([np.diag([var0 + _ORBITAL_PRIOR ** 2] + [_ORBITAL_PRIOR ** 2] * 2)
+                                for _ in range(3)])
+        else:                        # [value, rate] per axis
+            self.cur = np.column_stack([c0, np.zeros(3)])
+            self.Pc = np.array([np.diag([var0, 0.01]) for _ in range(3)])
+        self._omega_e = self._encounter_frequency(rotation_zyx(*self.att[0:3]) @ v_bt)
         self.history.append((self.t, self.x.copy(), self.att.copy(), self.vel[:, 0].copy()))
 
     def copy(self):
@@ -299,8 +327,8 @@ class Navigator:
             v_bt, v_wt = payload
             self._dvl_velocity(v_bt, t_s)
             c = self._rotation(t_s) @ (v_bt - v_wt)
-            nis = _cv_update(self.cur, self.Pc, c, max(math.hypot(p.dvl_noise, p.dvl_water_noise), 1e-4),
-                             delay)
+            nis = _water_update(self.cur, self.Pc, c, max(math.hypot(p.dvl_noise, p.dvl_water_noise), 1e-4),
+                             self._water_row(delay))
             self.cur_nis += min(p.dvl_period / _NIS_TAU, 1.0) * (nis - self.cur_nis)
         elif kind == "depth":
             H = np.zeros((1, N))
@@ -361,10 +389,32 @@ class Navigator:
                     + [_Q_STATION * h] * 2)
         Q[0:3, 0:3] += R @ np.diag(self.Pv[:, 0, 0]) @ R.T * h * h
         self.x, self.P = x, F @ self.P @ F.T + Q
+        self._omega_e = self._encounter_frequency(v_ned)
         for i in range(3):
-            q = min(_Q_CURRENT * max(self.cur_nis[i], 1.0) ** 2, _Q_CURRENT_MAX)
-            self.cur[i], self.Pc[i] = _cv_predict(self.cur[i], self.Pc[i], h, q)
+            scale = max(self.cur_nis[i], 1.0) ** 2
+            if self._omega_e is None:
+                q = min(_Q_CURRENT * scale, _Q_CURRENT_MAX)
+                self.cur[i], self.Pc[i] = _cv_predict(self.cur[i], self.Pc[i], h, q)
+            else:
+                self.cur[i], self.Pc[i] = _swell_predict(self.cur[i], self.Pc[i], h, self._omega_e,
+                                                         min(scale, _Q_CURRENT_MAX / _Q_CURRENT))
         self.t += h
+
+    def _encounter_frequency(self, v_ned):
+        """The frequency at which the vehicle, at ground velocity v_ned, meets the swell
+        [rad/s]; None without a swell (see _Q_MEAN)."""
+        if self.p.wave_period <= 0.0:
+            return None
+        omega = 2 * math.pi / self.p.wave_period
+        d = (math.cos(self.p.wave_direction), math.sin(self.p.wave_direction))
+        return max(omega - omega * omega / _G * (d[0] * v_ned[0] + d[1] * v_ned[1]), 0.2 * omega)
+
+    def _water_row(self, delay):
+        """H of a water-velocity measurement ``delay`` seconds old."""
+        if self._omega_e is None:
+            return np.array([1.0, -delay])
+        a = self._omega_e * delay
+        return np.array([1.0, math.cos(a), -math.sin(a)])
 
     # -- what the autopilot reads --------------------------------------------------
     def estimate(self):
@@ -374,8 +424,12 @@ class Navigator:
         out.update(zip(("p", "q", "r"), a[3:6]))
         out.update(zip(("X", "Y", "Z"), x[0:3]))
         out.update(zip(("phi", "theta", "psi"), a[0:3]))
-        out.update(zip(("current_x", "current_y", "current_z"), self.cur[:, 0]))
-        out.update(zip(("current_dot_x", "current_dot_y", "current_dot_z"), self.cur[:, 1]))
+        if self._omega_e is None:
+            water, rate = self.cur[:, 0], self.cur[:, 1]
+        else:       # the mean plus the orbital velocity; the local rate omega s (see _Q_MEAN)
+            water, rate = self.cur[:, 0] + self.cur[:, 1], 2 * math.pi / self.p.wave_period * self.cur[:, 2]
+        out.update(zip(("current_x", "current_y", "current_z"), water))
+        out.update(zip(("current_dot_x", "current_dot_y", "current_dot_z"), rate))
         out.update(launcher_X=x[3], launcher_Y=x[4], launcher_Z=x[5] + x[8], launcher_vx=x[6],
                    launcher_vy=x[7], launcher_vz=-self.w * x[9], launcher_psi=self.dock_psi,
                    launcher_Z_mean=x[5])

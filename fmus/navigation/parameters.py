@@ -66,6 +66,10 @@ class NavigationParams:
     drift_prior: float = 0.3
     heave_prior: float = 0.5
     heave_period: float = 7.0           # the station's heave period, known (paper 5.2) [s]
+    # the swell as a sea-state report gives it (the support ship's wave buoy): its period [s],
+    # 0 if none is known, and the direction it travels toward [rad, NED, from north]
+    wave_period: float = 0.0
+    wave_direction: float = 0.0
 
     def dvl(self):
         return SensorSpec(self.dvl_period, self.dvl_noise, self.dvl_bias, self.dvl_latency)
@@ -149,4 +153,9 @@ PARAMETER_DOCS = {
     "drift_prior": ("m/s", "the station's drift known at t0, error per axis, 1 sigma"),
     "heave_prior": ("m", "the station's heave excursion known at t0, error, 1 sigma"),
     "heave_period": ("s", "the station's heave period, known (as the controller's)"),
+    "wave_period": ("s", "the swell's period from a sea-state report (0: none known): the water "
+                         "velocity is then estimated as a mean plus the swell's orbital velocity "
+                         "at the frequency the vehicle meets it"),
+    "wave_direction": ("rad", "the direction the swell travels toward, NED, from north (with "
+                              "wave_period)"),
 }
