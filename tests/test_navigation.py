@@ -230,6 +230,25 @@ def test_told_the_swell_the_water_filter_follows_its_orbital_velocity(navigation
     assert errors[False][0] > 2 * errors[True][0] and errors[False][1] > 2 * errors[True][1], errors
 
 
+@pytest.mark.parametrize("z_mean, expected_error", [(10.0, 0.0), (0.0, 0.45)])
+def test_the_heave_prior_holds_the_excursion_within_its_spread(navigation, z_mean, expected_error):
+    """A docking start at the crest of a 0.45 m heave, with what a homing leaves (the heave known
+    within 0.1 m): the mean depth's first estimate is within 3 sigma of the truth, as the
+    station's position is.  It used to take the excursion as 0 whatever it was (0.45 m off,
+    with a prior of 0.1 m).  A mean input left unwired (0: 10 m off) falls back to that."""
+    w = 2 * math.pi / 7.0
+
+    def truth(t):
+        v = straight_run(t, dock_ahead=10.0, dock_speed=2.0)
+        v.update(launcher_Z=10.0 + 0.45 * math.cos(w * t), launcher_vz=-0.45 * w * math.sin(w * t),
+                 launcher_Z_mean=z_mean)
+        return v
+    rows = fly(navigation(launcher_prior=0.1, drift_prior=0.03, heave_prior=0.1), truth, 1, OUT)
+    # the mean depth relative to the vehicle, against the truth's (10 m, the vehicle at 10 m)
+    err = column(rows, "launcher_Z_mean_nav")[0] - column(rows, "Z_nav")[0] - (10.0 - 10.0)
+    assert abs(err - expected_error) < 3 * 0.1, err
+
+
 def test_perfect_passes_the_truth(navigation):
     inst = navigation(perfect=True)
     rows = fly(inst, straight_run, 50, [navigated(n) for n in NAVIGATED])

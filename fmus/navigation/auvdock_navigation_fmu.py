@@ -69,7 +69,8 @@ class Navigation(CheckedSlave):
     def _truth(self):
         g = lambda names: [getattr(self, n) for n in names]  # noqa: E731
         return Truth(g(RIGID_BODY_STATES[0:6]), g(RIGID_BODY_STATES[6:12]), g(CURRENT), g(CURRENT_RATE),
-                     g(LAUNCHER[0:3]), g(LAUNCHER[3:6]), self.launcher_psi)   # (the mean depth is estimated)
+                     g(LAUNCHER[0:3]), g(LAUNCHER[3:6]), self.launcher_psi,
+                     self.launcher_Z_mean)   # (the mean depth is estimated; its input sets the prior)
 
     def _params(self):
         p = NavigationParams(**{f.name: float(getattr(self, f.name)) for f in fields(NavigationParams)})

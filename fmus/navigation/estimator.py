@@ -71,6 +71,7 @@ _Q_CURRENT_MAX = 0.05
 _Q_MEAN = 1e-5              # the mean's random walk [(m/s)^2/s]
 _Q_ORBITAL = 1e-4           # the oscillator's random walk [(m/s)^2/s] (depth, the report's error)
 _ORBITAL_PRIOR = 0.3        # 1 sigma of each oscillator state at t0 [m/s]
+_MAX_HEAVE = 5.0            # [m] larger excursions of the mean input are taken as unwired
 _G = 9.81                   # [m/s^2], deep-water dispersion omega^2 = g k
 _Q_POSITION = 1e-4          # dead-reckoning random walk [m^2/s] (compass bias, DVL scale)
 N = 10                      # the EKF's states
@@ -83,13 +84,15 @@ class Truth:
 
     nu (6,) body velocities over ground [m/s, rad/s]; eta (6,) [X Y Z phi theta
     psi]; current, current_dot (3,) the water at the vehicle [NED]; dock,
-    dock_velocity (3,) [NED]; dock_psi the docking axis heading [rad].
+    dock_velocity (3,) [NED]; dock_psi the docking axis heading [rad]; dock_z_mean the
+    heave's mean depth [m] (None: not known), for the prior only.
     """
 
-    def __init__(self, nu, eta, current, current_dot, dock, dock_velocity, dock_psi):
+    def __init__(self, nu, eta, current, current_dot, dock, dock_velocity, dock_psi, dock_z_mean=None):
         self.nu, self.eta = np.asarray(nu, float), np.asarray(eta, float)
         self.current, self.current_dot = np.asarray(current, float), np.asarray(current_dot, float)
         self.dock, self.dock_velocity = np.asarray(dock, float), np.asarray(dock_velocity, float)
+        self.dock_z_mean = dock_z_mean
         self.dock_psi = float(dock_psi)
 
 
@@ -174,9 +177,12 @@ class Navigator:
         # a homing left): the vehicle's own error is common to both
         self.x[3:6] = self.x[0:3] + (tr.dock - tr.eta[0:3]) + p.launcher_prior * z[8:11]
         self.x[6:8] = tr.dock_velocity[0:2] + p.drift_prior * z[13:15]
-        # the heave: its rate as it is now, its excursion from the mean unknown (0), each
-        # within the prior's spread; the mean depth then follows from the present depth
-        self.x[8] = p.heave_prior * z[15]
+        # the heave: its rate and its excursion from the mean as they are now, each within
+        # the prior's spread (as the station's position); the mean depth then follows from
+        # the present depth.  The excursion was taken as 0 whatever it was: a docking start
+        # in a 0.5 m heave began up to 0.5 m off with a prior of 0.1 m, and the filter, sure
+        # of it, took 2.5 s of the 4.5 s approach to find the heave
+        self.x[8] = self._true_excursion(tr) + p.heave_prior * z[15]
         self.x[9] = -tr.dock_velocity[2] / self.w + p.heave_prior * z[16]
         self.x[5] = self.x[5] - self.x[8]
         sig = [p.lbl_noise, p.lbl_noise, max(p.depth_noise, 0.05)] + [p.launcher_prior] * 3 \
@@ -208,6 +214,15 @@ class Navigator:
             self.Pc = np.array([np.diag([var0, 0.01]) for _ in range(3)])
         self._omega_e = self._encounter_frequency(rotation_zyx(*self.att[0:3]) @ v_bt)
         self.history.append((self.t, self.x.copy(), self.att.copy(), self.vel[:, 0].copy()))
+
+    @staticmethod
+    def _true_excursion(tr):
+        """The docking point's excursion from the heave's mean depth now [m], for the prior; 0
+        where the mean is not known (or not wired: an input left at 0 puts it metres off)."""
+        if tr.dock_z_mean is None or not math.isfinite(tr.dock_z_mean):
+            return 0.0
+        excursion = float(tr.dock[2] - tr.dock_z_mean)
+        return excursion if abs(excursion) <= _MAX_HEAVE else 0.0
 
     def copy(self):
         """An independent copy (the FMU measures on one until the step is taken).
