@@ -280,16 +280,16 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
               "modes": {}}
     ok = True
     surfaces = [(mode, gains.mode(mode.name), ctrl.surfaces[mode.name], mode.name) for mode in MODES]
-    if gains.retry_steer_poles and tuple(gains.retry_steer_poles) != tuple(gains.steer.poles):
-        # the steer surface a missed approach switches to (SmcGains.retry_steer_poles)
-        steer = next(m for m in MODES if m.name == "steer")
-        surfaces.append((steer, replace(gains.steer, poles=tuple(gains.retry_steer_poles)),
-                         ctrl.retry_steer_surface, "steer_after_go_around"))
-    if gains.approach_dive and gains.approach_dive != gains.dive:
-        # the dive mode of an approach down the docking axis (SmcGains.approach_dive)
-        dive = next(m for m in MODES if m.name == "dive")
-        surfaces.append((dive, gains.approach_dive, ctrl.approach_dive_surface,
-                         "dive_on_axis_approach"))
+    # the surfaces the controller switches to, checked like the others where they differ:
+    # the steer mode after a missed approach (SmcGains.retry_steer_poles) and the dive mode
+    # of an approach down the docking axis (SmcGains.approach_dive)
+    retry = gains.retry_steer_poles and replace(gains.steer, poles=tuple(gains.retry_steer_poles))
+    by_name = {m.name: m for m in MODES}
+    for mode_name, mg, surf, name in (
+            ("steer", retry, ctrl.retry_steer_surface, "steer_after_go_around"),
+            ("dive", gains.approach_dive, ctrl.approach_dive_surface, "dive_on_axis_approach")):
+        if mg and mg != gains.mode(mode_name):
+            surfaces.append((by_name[mode_name], mg, surf, name))
     for mode, mg, surf, name in surfaces:
         sys_m = _mode_ss(sys_full, mode, mg.integral)
         A, B = np.asarray(sys_m.A), np.asarray(sys_m.B)

@@ -63,7 +63,7 @@ def test_nose_shift_pitches_the_hull_by_its_trim_angle_of_attack(alpha_deg):
     assert shift @ L.axis == pytest.approx(0.0, abs=1e-12)
     assert np.hypot(shift[0], shift[1]) == pytest.approx(0.0, abs=1e-12)
     # and in a cross current the crab is kept: the pitch only tilts the hull
-    c = np.array([0.0, 0.0, 0.0]) - 0.3 * np.array([-math.sin(0.3), math.cos(0.3), 0.0])
+    c = -0.3 * np.array([-math.sin(0.3), math.cos(0.3), 0.0])       # 0.3 m/s across the axis
     level = DockingGuidance(GuidanceParams(), Phase.STAGE1)._nose_shift(L, 2.0, c)
     tilted = DockingGuidance(GuidanceParams(trim_alpha=a), Phase.STAGE1)._nose_shift(L, 2.0, c)
     assert np.hypot(*tilted[:2]) == pytest.approx(np.hypot(*level[:2]) * math.cos(a), rel=1e-9)
