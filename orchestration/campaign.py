@@ -48,7 +48,7 @@ import tomllib
 
 import numpy as np
 
-__all__ = ["CampaignSpec", "load_spec", "draw", "run_campaign", "run_task", "wilson_interval",
+__all__ = ["CampaignSpec", "load_spec", "with_overrides", "draw", "run_campaign", "run_task", "wilson_interval",
            "summarise", "read_runs", "rerun"]
 
 
@@ -145,6 +145,27 @@ def with_controller(spec, controller):
         raise ValueError(f"controller must be one of {CONTROLLERS}, not {controller!r}")
     return _with_inputs(spec, {"controller": controller},
                         [f'controller = "{controller}"                       # auvdock campaign --controller'])
+
+
+def with_overrides(spec, overrides):
+    """The spec with ``overrides`` ("instance.variable" -> value) applied to every run, on top of
+    its own ``[overrides]``; its text amended so that ``campaign rerun`` repeats them."""
+    if not overrides:
+        return spec
+    merged = {**(spec.overrides or {}), **overrides}
+    lines = [line for line in spec.text.splitlines()]
+    start = next((i for i, line in enumerate(lines) if line.strip() == "[overrides]"), None)
+    if start is None:
+        lines += ["", "[overrides]"]
+        start = len(lines) - 1
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("[")), len(lines))
+    # a key given twice would not parse: drop the spec's own line for a key overridden here
+    body = [line for line in lines[start + 1:end]
+            if line.split("=")[0].strip().strip('"') not in overrides]
+    added = [f'"{k}" = {str(v).lower() if isinstance(v, bool) else v}      # auvdock campaign --set'
+             for k, v in overrides.items()]
+    text = lines[:start + 1] + body + added + lines[end:]
+    return replace(spec, overrides=merged, text="\n".join(text) + "\n")
 
 
 def draw(inputs, seed, index):

@@ -148,6 +148,9 @@ def _cmd_campaign(args):
     if args.navigation:
         from .campaign import with_navigation
         spec = with_navigation(spec, args.navigation)
+    if args.set:
+        from .campaign import with_overrides
+        spec = with_overrides(spec, dict(args.set))
     if args.controller == "both":
         return _campaign_both(spec, args)
     if args.controller:
@@ -340,6 +343,9 @@ def main(argv=None):
     c.add_argument("--navigation", choices=("perfect", "sensors"),
                    help="fly every run on the truth (perfect) or on the Navigation FMU's sensors, "
                         "seeded per run (default: the spec's navigation input, else perfect)")
+    c.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",
+                   default=[], help="override a parameter in every run, on top of the spec's "
+                                    "[overrides], e.g. plant.coefficient_set=2")
     c.set_defaults(fn=_cmd_campaign)
     x = sub.add_parser("crosscheck", help="write FMI cross-check artefacts (_in.csv, _ref.csv, "
                                           "_ref.opt) for each FMU")

@@ -139,6 +139,24 @@ def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
                  "--build", build]) == 0
 
 
+def test_command_line_set_reaches_every_run_and_its_rerun(built, local_run, tmp_path):
+    """``--set`` overrides a parameter in every run and is written into the stored spec, so
+    that ``campaign rerun`` flies the same plant: here Hall and Anstee's REMUS, whose higher
+    drag changes the approach (the same draw as the default plant's run lands elsewhere)."""
+    import tomllib
+    from auvdock.cli import main
+    spec = tmp_path / "small.toml"
+    spec.write_text(SPEC + '\n[overrides]\n"plant.coefficient_set" = 1\n')
+    out = tmp_path / "c"
+    assert main(["campaign", str(spec), "--out", str(out), "--runs", "1", "--workers", "1",
+                 "--build", str(built["docking"].parent), "--set", "plant.coefficient_set=2"]) == 0
+    stored = tomllib.loads((out / "spec.toml").read_text())
+    assert stored["overrides"] == {"plant.coefficient_set": 2}    # --set wins over the spec's own
+    row, default_row = read_runs(out)[0], local_run[1][0]
+    assert row["captured"] and abs(row["nose_miss"] - default_row["nose_miss"]) > 1e-4
+    assert main(["campaign", "rerun", str(out), "0", "--out", str(tmp_path / "r")]) == 0
+
+
 def test_both_controllers_side_by_side(built, tmp_path, capsys):
     """``--controller both``: the same draws flown by the SMC and by the PID, each judged by
     the station, and a comparison table and heatmaps beside them."""

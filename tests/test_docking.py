@@ -22,10 +22,10 @@ from auvdock_fmu_base.vehicle import NOSE_OFFSET
 NOSE_TOLERANCE = 0.05      # m, paper 5.2
 
 
-def run(built, scenario, current, stop_time):
+def run(built, scenario, current, stop_time, plant_set=0):
+    parameters = {**docking_current(current, scenario), "plant.coefficient_set": plant_set}
     res = simulate(read_ssp(built[scenario]),
-                   SimulationSettings(stop_time=stop_time, time_steps=True,
-                                      parameters=docking_current(current, scenario)))
+                   SimulationSettings(stop_time=stop_time, time_steps=True, parameters=parameters))
     return res, docking_metrics(res)
 
 
@@ -37,7 +37,9 @@ def phases_until_docked(res):
 
 # (scenario, current [m/s], stop time [s]) of each run the tests use
 RUNS = {"docking_01": ("docking", 0.1, 20.0), "docking_02": ("docking", 0.2, 20.0),
-        "homing_docking": ("homing-docking", 0.2, 90.0), "docking_retry": ("docking-retry", 0.2, 50.0)}
+        "homing_docking": ("homing-docking", 0.2, 90.0), "docking_retry": ("docking-retry", 0.2, 50.0),
+        # the plant on Hall and Anstee's REMUS file, which the controller was not identified on
+        "docking_dsto": ("docking", 0.2, 20.0, 2), "homing_docking_dsto": ("homing-docking", 0.2, 90.0, 2)}
 
 
 @pytest.fixture(scope="module")
@@ -121,6 +123,16 @@ def test_judgement_refuses_flies_a_go_around_and_then_docks(runs):
     assert m["nose_miss_m"] <= NOSE_TOLERANCE
     # the go-around keeps off the surface and the vehicle within its pitch envelope
     assert res["plant.Z"].min() > 3.0 and np.abs(res["plant.theta"]).max() < math.radians(30)
+
+
+@pytest.mark.parametrize("case", ["docking_dsto", "homing_docking_dsto"])
+def test_docks_a_remus_it_was_not_identified_on(case, runs):
+    """Hall and Anstee's REMUS (``coefficient_set`` = 2: 1.8 times the axial drag, a 7 % longer
+    fin arm, less buoyancy) is captured at the first approach within the paper's 5 cm, on a
+    design model identified on Prestero's adjusted set."""
+    res, m = runs(case)
+    assert m["captured"] and m["capture_attempts"] == 1 and m["go_arounds"] == 0
+    assert m["nose_miss_m"] <= NOSE_TOLERANCE and not m["judge_disagrees"]
 
 
 @pytest.mark.parametrize("case", list(RUNS))

@@ -99,6 +99,15 @@ def test_robust_to_20_percent_model_error(built, scale):
     assert m["max_abs_e_Z_after_40s"] <= 0.03
 
 
+def test_flies_a_remus_it_was_not_identified_on(built):
+    """Hall and Anstee's REMUS file (``coefficient_set`` = 2): more drag, a longer fin arm, less
+    buoyancy.  The lane change settles to the same 3 cm as under +-20 % of every group."""
+    _, m = run(built, **{"plant.coefficient_set": 2})
+    assert m["max_abs_e_Y_after_40s"] <= 0.03
+    assert m["max_abs_e_Z_after_40s"] <= 0.03
+    assert m["max_abs_e_u_after_40s"] <= 0.03
+
+
 def test_saturation_recovers_without_overshoot(built):
     """A 15 m lane change with e_max = 5 m holds the rudder at its limit for seconds, then recovers.
 

@@ -152,6 +152,59 @@ def test_unadjusted_coefficient_set(built, turns):
     assert t["u_mps"] < 0.6 * turns[13.6]["u_mps"]
 
 
+def _rudder_reversal(built, coefficient_set, deg=30.0, hold=15.0, h=0.1):
+    """Yaw rate [rad/s] after ``hold`` s at +deg rudder, and after ``hold`` s more at -deg."""
+    from conftest import started, stepped
+    params, _ = trim_params(20.0)
+    params = {k: v for k, v in params.items() if not k.endswith("_cmd")}
+    inst = started(built["AuvPlant"], "plant", {**params, "Z_0": 20.0, "coefficient_set": coefficient_set})
+    try:
+        steps = int(round(hold / h))
+        cmd = lambda d: {"n_cmd": 20.0, "delta_r_cmd": math.radians(d)}  # noqa: E731
+        out = stepped(inst, 0.0, h, [cmd(deg)] * steps + [cmd(-deg)] * steps, ["r", "u"])
+    finally:
+        inst.close()
+    return out[steps - 1][0], out[-1][0], out[-1][1]
+
+
+def test_unadjusted_set_spins_where_no_rudder_recovers(built):
+    """Why no autopilot on these fins flies ``coefficient_set`` = 1 once it turns hard.
+
+    With a tenth of the yaw and sway resistance, a hard turn winds up into a spin of
+    about 1 rad/s at under 1 m/s.  There the flow meets the rudder some 50 deg off the
+    hull axis, beyond what +-30 deg of deflection can undo: the fins stay stalled the
+    same way whichever way they point, and 15 s of full opposite rudder leave the spin
+    as it was.  The adjusted set, by contrast, turns the other way within those 15 s.
+    """
+    r1, r2, u2 = _rudder_reversal(built, 1)
+    assert abs(r1) > 0.8 and abs(r2) > 0.8 and r1 * r2 > 0     # the same spin, both ways of the rudder
+    assert u2 < 1.2
+    r1, r2, _ = _rudder_reversal(built, 0)
+    assert abs(r1) < 0.6 and r1 * r2 < 0                       # the adjusted hull answers its rudder
+
+
+def test_dsto_set_runs_slower_on_its_higher_drag(built):
+    """``coefficient_set`` = 2 is Hall and Anstee's file: axial drag from c_d = 0.2, 1.81 times
+    Prestero's.  Its straight and level trim at 20 rps is where the propeller map's net thrust
+    meets that drag, T(u) = -X_u|u| u^2 (the trimmed fins' drag is under 1 %), and the FMU
+    holds that trim: so the plant flies the set it was asked for."""
+    from scipy.optimize import brentq
+    from auvdock_plant.dynamics import PlantModel
+    from auvdock_plant.hydrodynamics import propeller_forces
+    from auvdock_plant.parameters import REMUS100, REMUS100_DSTO as P
+    assert P.X_uu / REMUS100.X_uu == pytest.approx(0.2 / 0.11, rel=0.01)
+    tp = trim_straight_level(20.0, PlantModel.from_parameters(P))
+    u_balance = brentq(lambda v: propeller_forces(P, 20.0, v)[0] + P.X_uu * v * v, 0.5, 4.0)
+    assert tp.u == pytest.approx(u_balance, rel=0.01)
+    assert tp.u < 0.95 * trim_straight_level(20.0).u              # 2.40 against 2.66 m/s
+    params = dict(u_0=tp.u, v_0=tp.v, w_0=tp.w, phi_0=tp.phi, theta_0=tp.theta, n_0=20.0, n_cmd=20.0,
+                  delta_r_0=tp.delta_r, delta_sp_0=tp.delta_s, delta_ss_0=tp.delta_s,
+                  delta_r_cmd=tp.delta_r, delta_sp_cmd=tp.delta_s, delta_ss_cmd=tp.delta_s)
+    res = run_plant(built, HOLD, coefficient_set=2, Z_0=20.0, **params)
+    assert np.abs(res["plant.u"] - tp.u).max() < 1e-6
+    assert np.abs(res["plant.Z"] - 20.0).max() < 1e-3
+
+
 def test_default_substep_within_a_millimetre(built):
     """The default RK4 sub-step keeps the position after a 20 s turn at 30 deg rudder within
     1 mm of a 0.001 s reference (the issue-9 criterion for choosing it), in both turn directions."""

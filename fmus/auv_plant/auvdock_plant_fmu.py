@@ -93,11 +93,12 @@ class AuvPlant(CheckedSlave):
         for name in _LATER:
             self._add_input(name)
         self.coefficient_set = 0
-        self.add_variable("coefficient_set", "Integer", causality=PAR, vmin=0, vmax=1,
+        self.add_variable("coefficient_set", "Integer", causality=PAR, vmin=0, vmax=2,
                           variability=Fmi2Variability.fixed,
                           description="0: Prestero (2001) adjusted coefficients, App. B/C (default); "
                                       "1: his unadjusted Tables 4.2/4.3 (less damped: sway, heave, "
-                                      "roll, pitch, yaw resistance)")
+                                      "roll, pitch, yaw resistance); 2: Hall and Anstee's DSTO-TR-2576 "
+                                      "file (axial drag c_d 0.2, fin post at -0.6827 m, B = 302.3 N)")
 
     def _add_input(self, name):
         unit, text, rng = _INPUTS[name]

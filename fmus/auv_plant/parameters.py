@@ -37,7 +37,8 @@ import math
 
 from auvdock_fmu_base.vehicle import FIN_POST_X
 
-__all__ = ["RemusParameters", "REMUS100", "REMUS100_UNADJUSTED", "COEFFICIENT_SETS", "with_uncertainty"]
+__all__ = ["RemusParameters", "REMUS100", "REMUS100_UNADJUSTED", "REMUS100_DSTO", "COEFFICIENT_SETS",
+           "with_uncertainty"]
 
 DEG = math.pi / 180.0
 
@@ -173,8 +174,18 @@ REMUS100 = RemusParameters()
 REMUS100_UNADJUSTED = replace(REMUS100, Y_vv=-1.31e2, Z_ww=-1.31e2, K_pp=-1.30e-3, K_pdot=-1.41e-2,
                               M_qq=-9.40, N_rr=-9.40)
 
+# A third published REMUS 100: the coefficient file of [HA] (DSTO-TR-2576, after Sgarioto,
+# DTA 2006).  Its hull terms are Prestero's adjusted ones (with Z_w|w| = Y_v|v|, as here),
+# but it is a different vehicle description: the axial drag from c_d = 0.2 rather than
+# 0.11 (X_u|u| = -rho c_d A_f / 2 = -2.94 kg/m, 1.8 times more), the fin post at
+# x = -0.6827 m rather than -0.638 m (a 7 % longer moment arm for the same lift), and
+# 0.75 lbf of positive buoyancy (B = W + 3.34 N = 302.3 N, against 306 N).  It is what a
+# user with that file would fly, and the controller was not identified on it.
+REMUS100_DSTO = replace(REMUS100, X_uu=-0.5 * 1030.0 * 0.2 * 0.0285, x_fin=-0.6827,
+                        B=299.0 + 0.75 * 4.44822162)
+
 # the plant FMU's ``coefficient_set`` parameter
-COEFFICIENT_SETS = {0: REMUS100, 1: REMUS100_UNADJUSTED}
+COEFFICIENT_SETS = {0: REMUS100, 1: REMUS100_UNADJUSTED, 2: REMUS100_DSTO}
 
 
 def with_uncertainty(p, *, added_mass=1.0, damping=1.0, lift=1.0, thrust=1.0):
