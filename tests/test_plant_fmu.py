@@ -152,12 +152,13 @@ def test_unadjusted_coefficient_set(built, turns):
     assert t["u_mps"] < 0.6 * turns[13.6]["u_mps"]
 
 
-def _rudder_reversal(built, coefficient_set, deg=30.0, hold=15.0, h=0.1):
-    """Yaw rate [rad/s] after ``hold`` s at +deg rudder, and after ``hold`` s more at -deg."""
+def _rudder_reversal(built, coefficient_set, deg=30.0, hold=15.0, h=0.1, **plant):
+    """Yaw rate [rad/s] after ``hold`` s at +deg rudder, and after ``hold`` s more at -deg (and u)."""
     from conftest import started, stepped
     params, _ = trim_params(20.0)
     params = {k: v for k, v in params.items() if not k.endswith("_cmd")}
-    inst = started(built["AuvPlant"], "plant", {**params, "Z_0": 20.0, "coefficient_set": coefficient_set})
+    inst = started(built["AuvPlant"], "plant", {**params, "Z_0": 20.0, "coefficient_set": coefficient_set,
+                                                  **plant})
     try:
         steps = int(round(hold / h))
         cmd = lambda d: {"n_cmd": 20.0, "delta_r_cmd": math.radians(d)}  # noqa: E731
@@ -181,6 +182,9 @@ def test_unadjusted_set_spins_where_no_rudder_recovers(built):
     assert u2 < 1.2
     r1, r2, _ = _rudder_reversal(built, 0)
     assert abs(r1) < 0.6 and r1 * r2 < 0                       # the adjusted hull answers its rudder
+    # ``unadjusted_fraction`` = 1 undoes the Table 8.2 factors on set 0: set 1 exactly
+    assert _rudder_reversal(built, 0, unadjusted_fraction=1.0) == pytest.approx(
+        _rudder_reversal(built, 1), rel=1e-9)
 
 
 def test_dsto_set_runs_slower_on_its_higher_drag(built):

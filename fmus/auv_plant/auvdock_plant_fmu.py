@@ -9,7 +9,7 @@ from auvdock_fmu_base.checked_slave import CheckedSlave, StepRejected
 from auvdock_plant.dynamics import (INPUT_NAMES, STATE_NAMES, KinematicSingularity,
                                     PlantModel, inputs_after, state_derivative)
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
-from auvdock_plant.parameters import COEFFICIENT_SETS, REMUS100
+from auvdock_plant.parameters import COEFFICIENT_SETS, REMUS100, toward_unadjusted
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 _FIN = REMUS100.fin_max
@@ -99,6 +99,12 @@ class AuvPlant(CheckedSlave):
                                       "1: his unadjusted Tables 4.2/4.3 (less damped: sway, heave, "
                                       "roll, pitch, yaw resistance); 2: Hall and Anstee's DSTO-TR-2576 "
                                       "file (axial drag c_d 0.2, fin post at -0.6827 m, B = 302.3 N)")
+        self.unadjusted_fraction = 0.0
+        self.add_variable("unadjusted_fraction", causality=PAR, unit="1", vmin=0.0, vmax=1.0,
+                          variability=Fmi2Variability.fixed,
+                          description="how far the set's sway, heave, roll, pitch and yaw resistance "
+                                      "go toward Prestero's unadjusted values: each Table 8.2 factor "
+                                      "undone to this power (0 = none, default; 1 with set 0 = set 1)")
 
     def _add_input(self, name):
         unit, text, rng = _INPUTS[name]
@@ -108,7 +114,8 @@ class AuvPlant(CheckedSlave):
 
     def initialize(self, start_time):
         self._model = PlantModel.from_parameters(
-            COEFFICIENT_SETS[int(self.coefficient_set)], **{g: getattr(self, f"scale_{g}") for g in _SCALES})
+            toward_unadjusted(COEFFICIENT_SETS[int(self.coefficient_set)], float(self.unadjusted_fraction)),
+            **{g: getattr(self, f"scale_{g}") for g in _SCALES})
         self._x = np.array([getattr(self, f"{name}_0") for name in STATE_NAMES], dtype=float)
 
     def advance(self, t, h):

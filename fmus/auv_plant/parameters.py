@@ -38,7 +38,7 @@ import math
 from auvdock_fmu_base.vehicle import FIN_POST_X
 
 __all__ = ["RemusParameters", "REMUS100", "REMUS100_UNADJUSTED", "REMUS100_DSTO", "COEFFICIENT_SETS",
-           "with_uncertainty"]
+           "with_uncertainty", "toward_unadjusted", "TABLE_8_2_COEFFICIENTS"]
 
 DEG = math.pi / 180.0
 
@@ -186,6 +186,24 @@ REMUS100_DSTO = replace(REMUS100, X_uu=-0.5 * 1030.0 * 0.2 * 0.0285, x_fin=-0.68
 
 # the plant FMU's ``coefficient_set`` parameter
 COEFFICIENT_SETS = {0: REMUS100, 1: REMUS100_UNADJUSTED, 2: REMUS100_DSTO}
+
+
+# the coefficients Prestero's Table 8.2 corrected to the field trials
+TABLE_8_2_COEFFICIENTS = ("Y_vv", "Z_ww", "K_pp", "K_pdot", "M_qq", "N_rr")
+
+
+def toward_unadjusted(p, fraction):
+    """Return ``p`` with the Table 8.2 corrections undone to the power ``fraction``.
+
+    Each corrected coefficient c becomes c (c_unadjusted / c_adjusted)^fraction: 0 leaves
+    ``p`` as it is, 1 applied to :data:`REMUS100` gives :data:`REMUS100_UNADJUSTED`, and
+    the steps between measure how far toward that set a controller holds.  The ratio is
+    geometric because the corrections are factors (x10, x100, ...).
+    """
+    if fraction == 0.0:
+        return p
+    return replace(p, **{k: getattr(p, k) * (getattr(REMUS100_UNADJUSTED, k) / getattr(REMUS100, k)) ** fraction
+                         for k in TABLE_8_2_COEFFICIENTS})
 
 
 def with_uncertainty(p, *, added_mass=1.0, damping=1.0, lift=1.0, thrust=1.0):
