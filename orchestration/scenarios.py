@@ -432,6 +432,7 @@ class CampaignSystem:
 
 DOCK_DEPTH = 10.0           # docking-point mean depth in the docking SSPs [m]
 DOCK_DISTANCE = 10.0        # docking start: the launcher this far ahead [m] (paper 5.2)
+WATER_PRIOR = 0.02          # a docking start's swell estimate, 1 sigma per axis [m/s] (see _docking_campaign_config)
 
 
 def _docking_campaign_config(s):
@@ -513,6 +514,14 @@ def _docking_campaign_config(s):
         # envelope.toml draws (seed 10): median miss 12.8 -> 7.1 cm, 89 and 88 % at the first
         # attempt (issue 11 C)
         over["controller.follow_flow"] = True
+    if start == "docking" and "navigation.wave_period" in over:
+        # a docking start stands for the end of a homing, whose water filter has had minutes to
+        # settle on the swell: it starts from the mean it found and the swell's phase, within
+        # 2 cm/s (the told filter's 1.6 cm/s rms on a straight run, tests/test_navigation.py),
+        # as the station's position and heave start within their priors
+        over.update({"navigation.water_prior": WATER_PRIOR, "navigation.water_mean_x": float(current[0]),
+                     "navigation.water_mean_y": float(current[1]),
+                     "navigation.water_mean_z": float(current[2])})
     x0 = trim.state(X=X, Y=Y, Z=Z, psi=psi)
     x0[10] += dtheta
     # the plant's velocities are over ground, in body axes: through the water

@@ -192,3 +192,22 @@ def test_a_navigated_run_in_a_swell_is_told_its_sea_state(navigation, controller
         assert over["navigation.wave_period"] == over["launcher.wave_period"] == 7.5
         assert over["navigation.wave_direction"] == pytest.approx(math.radians(240.0))
     assert over.get("controller.follow_flow", False) == (told and controller == "smc")
+
+
+@pytest.mark.parametrize("start, wave, prior", [("docking", 0.5, True), ("homing", 0.5, False),
+                                                ("docking", 0.0, False)])
+def test_a_docking_start_on_the_sensors_has_the_swell_a_homing_leaves(start, wave, prior):
+    """A docking start stands for a homing's end: on the sensors in a swell its navigation
+    starts from the mean water velocity the run's current has (the launcher's), within the
+    2 cm/s prior.  A homing start finds it on the way, and without a swell there is none."""
+    from auvdock.scenarios import CAMPAIGN_SYSTEMS
+    sample = {"start": start, "navigation": "sensors", "wave_amplitude": wave, "wave_period": 7.5,
+              "current_speed": 0.2, "current_direction_deg": 30.0, "current_down": -0.05}
+    over = CAMPAIGN_SYSTEMS["docking"].configure(sample).overrides
+    assert ("navigation.water_prior" in over) == prior
+    if prior:
+        assert over["navigation.water_prior"] == pytest.approx(0.02)
+        mean = [over[f"navigation.water_mean_{a}"] for a in "xyz"]
+        assert mean == pytest.approx([over["launcher.current_north"], over["launcher.current_east"],
+                                      over["launcher.current_down"]])
+        assert mean[0] == pytest.approx(0.2 * math.cos(math.radians(30.0)))

@@ -230,6 +230,38 @@ def test_told_the_swell_the_water_filter_follows_its_orbital_velocity(navigation
     assert errors[False][0] > 2 * errors[True][0] and errors[False][1] > 2 * errors[True][1], errors
 
 
+def test_a_docking_start_has_the_swell_a_homing_leaves(navigation):
+    """A docking start in the swell of the test above, told the mean water velocity and the
+    swell's phase within 2 cm/s (what a homing's filter leaves): over the first 2 s the water's
+    rate, which the SMC feeds forward, is known to about the prior's spread from the start.
+    Without the prior the filter begins from one water-track sample, the orbital velocity taken
+    for the mean and its rate for 0, and it is still finding the phase 2 s later (the swell's
+    period is 8 s, a docking start's approach 4.5 s)."""
+    from auvdock_launcher.current import CurrentField, water_acceleration, water_velocity
+    field = CurrentField(0.1, -0.2, 0.0, 0.5, 8.0, math.radians(60.0))
+
+    def truth(t):
+        v = straight_run(t + 3.0)          # a quarter period on: the orbital velocity near its peak
+        at = (field, t + 3.0, v["X"], v["Y"], v["Z"])
+        v.update(zip(("current_x", "current_y", "current_z"), water_velocity(*at)))
+        v.update(zip(("current_dot_x", "current_dot_y", "current_dot_z"), water_acceleration(*at)))
+        return v
+    steps = 20
+    true = np.array([[truth(k * H)[n] for n in NAVIGATED] for k in range(steps)])
+    rate_names = ("current_dot_x", "current_dot_y", "current_dot_z")
+    err = {}
+    for prior in (0.02, 0.0):
+        params = dict(wave_period=8.0, wave_direction=math.radians(60.0), water_prior=prior,
+                      water_mean_x=0.1, water_mean_y=-0.2, water_mean_z=0.0)
+        rows = fly(navigation(**params), truth, steps, OUT)
+        e = sum((column(rows, navigated(n)) - true[:, NAVIGATED.index(n)]) ** 2 for n in rate_names)
+        err[prior] = float(np.sqrt(np.mean(e)))
+    rate = float(np.sqrt(np.mean(sum(true[:, NAVIGATED.index(n)] ** 2 for n in rate_names))))
+    # the prior's 2 cm/s on the orbital state is 2 cm/s x 2 pi / 8 s = 0.016 m/s^2 per axis
+    assert err[0.02] < 0.05, err
+    assert err[0.0] > 2 * err[0.02] and err[0.0] > 0.3 * rate, (err, rate)
+
+
 @pytest.mark.parametrize("z_mean, expected_error", [(10.0, 0.0), (0.0, 0.45)])
 def test_the_heave_prior_holds_the_excursion_within_its_spread(navigation, z_mean, expected_error):
     """A docking start at the crest of a 0.45 m heave, with what a homing leaves (the heave known

@@ -8,7 +8,7 @@ from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_fmu_base.signals import (CURRENT, CURRENT_RATE, LAUNCHER, NAVIGATED, RIGID_BODY_STATES, SIGNAL_UNITS,
                                       navigated)
 from auvdock_navigation.estimator import Navigator, Truth
-from auvdock_navigation.parameters import PARAMETER_DOCS, NavigationParams
+from auvdock_navigation.parameters import MAX_WATER, PARAMETER_DOCS, SIGNED, NavigationParams
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 _SOURCE = {**dict.fromkeys(RIGID_BODY_STATES, "plant"), **dict.fromkeys(CURRENT + CURRENT_RATE + LAUNCHER,
@@ -62,7 +62,8 @@ class Navigation(CheckedSlave):
         for f in fields(NavigationParams):
             unit, text = PARAMETER_DOCS[f.name]
             setattr(self, f.name, float(f.default))
-            self.add_variable(f.name, causality=PAR, unit=unit if unit != "1" else None, vmin=0.0,
+            lo, hi = (-MAX_WATER, MAX_WATER) if f.name in SIGNED else (0.0, None)
+            self.add_variable(f.name, causality=PAR, unit=unit if unit != "1" else None, vmin=lo, vmax=hi,
                               variability=Fmi2Variability.fixed, description=text)
 
     # -- the present inputs --------------------------------------------------------

@@ -205,7 +205,18 @@ class Navigator:
         c0 = rotation_zyx(*self.att[0:3]) @ (v_bt - v_wt)
         self.cur_nis = np.ones(3)    # the current filter's mean NIS per axis (its adaptation)
         var0 = max(p.dvl_water_noise, 1e-3) ** 2
-        if p.wave_period > 0.0:      # [mean, p, s] per axis, see _Q_MEAN
+        if p.wave_period > 0.0 and p.water_prior > 0.0:
+            # a docking start with what a homing's filter leaves: the mean it had settled on and
+            # the swell's phase, each within the prior's spread (as the heave's).  From one
+            # water-track sample the filter cannot tell the mean from the orbital velocity, and
+            # it took most of a swell period, longer than the 4.5 s approach, to find the phase
+            zw = draws(s, "water_prior", 0, 6)[0]
+            mean = np.array([p.water_mean_x, p.water_mean_y, p.water_mean_z]) + p.water_prior * zw[0:3]
+            rate = np.asarray(tr.current_dot, float) / (2 * math.pi / p.wave_period)
+            self.cur = np.column_stack([mean, c0 - mean, rate + p.water_prior * zw[3:6]])
+            self.Pc = np.array([np.diag([p.water_prior ** 2, var0 + p.water_prior ** 2, p.water_prior ** 2])
+                                for _ in range(3)])
+        elif p.wave_period > 0.0:    # [mean, p, s] per axis, see _Q_MEAN
             self.cur = np.column_stack([c0, np.zeros(3), np.zeros(3)])
             self.Pc = np.array([np.diag([var0 + _ORBITAL_PRIOR ** 2] + [_ORBITAL_PRIOR ** 2] * 2)
                                 for _ in range(3)])

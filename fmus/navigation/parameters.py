@@ -6,7 +6,11 @@ import math
 
 from .sensors import SOUND_SPEED, RangingSpec, SensorSpec
 
-__all__ = ["NavigationParams", "PARAMETER_DOCS", "MAX_DELAY"]
+__all__ = ["NavigationParams", "PARAMETER_DOCS", "MAX_DELAY", "SIGNED", "MAX_WATER"]
+
+# the figures that may be negative (velocities, NED), and their bound [m/s]
+SIGNED = ("water_mean_x", "water_mean_y", "water_mean_z")
+MAX_WATER = 5.0
 
 # the longest a measurement may arrive after it was sampled [s]: the filter keeps this much
 # history to compare a delayed measurement with the estimate of its sample time
@@ -70,6 +74,14 @@ class NavigationParams:
     # 0 if none is known, and the direction it travels toward [rad, NED, from north]
     wave_period: float = 0.0
     wave_direction: float = 0.0
+    # the swell's state at t0, as a homing's filter leaves it at a docking start, with the mean
+    # water velocity [m/s, NED] it had settled on: 1 sigma per axis of the mean and of the
+    # orbital part [m/s]; 0 (the default): not known, the filter starts from one water-track
+    # sample, as a vehicle just launched
+    water_prior: float = 0.0
+    water_mean_x: float = 0.0
+    water_mean_y: float = 0.0
+    water_mean_z: float = 0.0
 
     def dvl(self):
         return SensorSpec(self.dvl_period, self.dvl_noise, self.dvl_bias, self.dvl_latency)
@@ -92,8 +104,10 @@ class NavigationParams:
 
     def problems(self):
         """What is wrong with these figures, in words (empty if nothing)."""
-        out = [f"{f.name} must be finite and >= 0" for f in fields(self)
-               if not (math.isfinite(getattr(self, f.name)) and getattr(self, f.name) >= 0.0)]
+        out = [f"{f.name} must be finite and >= 0" for f in fields(self) if f.name not in SIGNED
+               and not (math.isfinite(getattr(self, f.name)) and getattr(self, f.name) >= 0.0)]
+        out += [f"{n} must be finite and within +-{MAX_WATER} m/s" for n in SIGNED
+                if not (math.isfinite(getattr(self, n)) and abs(getattr(self, n)) <= MAX_WATER)]
         out += [f"{n} must be > 0" for n in ("dvl_period", "ahrs_period", "depth_period",
                                              "lbl_period", "usbl_period", "camera_period",
                                              "heave_period", "usbl_max_range", "camera_max_range")
@@ -158,4 +172,10 @@ PARAMETER_DOCS = {
                          "at the frequency the vehicle meets it"),
     "wave_direction": ("rad", "the direction the swell travels toward, NED, from north (with "
                               "wave_period)"),
+    "water_prior": ("m/s", "the swell's state known at t0 (a docking start: what a homing's filter "
+                           "leaves), error of the mean and of the orbital velocity per axis, 1 sigma; "
+                           "0: not known (with wave_period)"),
+    "water_mean_x": ("m/s", "the mean water velocity toward north known at t0, NED (with water_prior)"),
+    "water_mean_y": ("m/s", "the mean water velocity toward east known at t0, NED (with water_prior)"),
+    "water_mean_z": ("m/s", "the mean water velocity downward known at t0, NED (with water_prior)"),
 }
