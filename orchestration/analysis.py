@@ -32,6 +32,7 @@ import control as ct
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
+from auvdock_plant.parameters import REMUS100
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
 from auvdock_plant.trim import trim_at_speed
 from auvdock_smc.design import MODES, RIGID_STATES, mode_model, regular_form, with_integral
@@ -148,14 +149,14 @@ def lyapunov_bound(A11_bar, Q1=None):
     return 0.5 * np.linalg.eigvalsh(Q1).min() / np.linalg.eigvalsh(P1).max(), P1
 
 
-def _perturbed_modes(mode, integral, trim, scale):
+def _perturbed_modes(mode, integral, trim, scale, plant=None):
     """Mode (A, B) of the nominal plant and of every corner of its +-scale uncertainty box,
-    each linearised at the nominal plant's trim."""
+    each linearised at the nominal plant's trim.  ``plant``: its parameter set (default REMUS100)."""
     out = []
     corners = [(1.0,) * len(_GROUPS)] + list(itertools.product((1 - scale, 1 + scale),
                                                                repeat=len(_GROUPS)))
     for corner in corners:
-        model = PlantModel.from_parameters(**dict(zip(_GROUPS, corner)))
+        model = PlantModel.from_parameters(plant or REMUS100, **dict(zip(_GROUPS, corner)))
 
         def updfcn(t, x, u, params, model=model):
             act = actuators_from_controls(u)
@@ -265,9 +266,13 @@ _ENVELOPE = {"u": 0.1, "q": 0.2, "theta": 0.2, "Z": 1.0, "r": 0.2, "psi": 0.3, "
              "p": 0.2, "phi": 0.1}
 
 
-def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
-    """Per-mode design and stability report as a JSON-ready dict; ``passed`` sums it up."""
-    model = PlantModel.from_parameters()
+def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2, plant=None):
+    """Per-mode design and stability report as a JSON-ready dict; ``passed`` sums it up.
+
+    ``plant`` is the plant's parameter set the design is checked against (default REMUS100,
+    Prestero's adjusted set; e.g. ``COEFFICIENT_SETS[2]``, a REMUS it was not identified on).
+    """
+    model = PlantModel.from_parameters(plant or REMUS100)
     design = load_design_model()
     sys_full, trim = linearize_design(design, gains.u_design)
     plant_sys, plant_trim = linearize_plant(model, gains.u_design)
@@ -319,7 +324,7 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2):
                   "discrete_stable": bool(rho < 1.0)}
         if surf.A11_bar.size:
             eta, P1 = lyapunov_bound(surf.A11_bar)
-            perturbed = _perturbed_modes(mode, mg.integral, plant_trim, uncertainty)
+            perturbed = _perturbed_modes(mode, mg.integral, plant_trim, uncertainty, plant)
             mis_A, mis_B = mode_mismatch(A, B, perturbed[0][1], perturbed[0][2])
             S1, S2 = surf.S1, surf.S2
             Kx = np.linalg.solve(S2, S1)

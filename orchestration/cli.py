@@ -241,7 +241,10 @@ def _cmd_analyse(args):
         mg = gains.mode(mode)
         value = numbers if attr == "poles" else numbers[0]
         gains = replace(gains, **{mode: replace(mg, **{attr: value})})
-    report = sliding_mode_report(gains, h=args.step, uncertainty=args.uncertainty)
+    from auvdock_plant.parameters import COEFFICIENT_SETS, toward_unadjusted
+    plant = toward_unadjusted(COEFFICIENT_SETS[args.plant_set], args.unadjusted_fraction)
+    report = sliding_mode_report(gains, h=args.step, uncertainty=args.uncertainty, plant=plant)
+    report["plant"] = {"coefficient_set": args.plant_set, "unadjusted_fraction": args.unadjusted_fraction}
     print(format_report(report))
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
@@ -361,6 +364,11 @@ def main(argv=None):
                    help="declared relative uncertainty of each coefficient group (default 0.2)")
     a.add_argument("--set", metavar="MODE.ATTR=VALUE", type=_gain_override, action="append",
                    default=[], help="override a gain, e.g. dive.poles=-0.3,-0.4,-0.5 or roll.lam=3")
+    a.add_argument("--plant-set", type=int, choices=(0, 1, 2), default=0,
+                   help="the plant's coefficient_set to check the design against (default 0, the "
+                        "set the design model was identified on)")
+    a.add_argument("--unadjusted-fraction", type=float, default=0.0,
+                   help="the plant's unadjusted_fraction (default 0)")
     a.add_argument("--controller", choices=("smc", "pid"), default="smc",
                    help="smc: the sliding-mode design (default); pid: the PID/ILOS baseline's "
                         "constants and stability margins")

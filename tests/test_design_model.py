@@ -83,3 +83,26 @@ def test_the_mismatch_is_real_and_declared():
         m = rep["modes"][name]
         assert m["design_mismatch_A"] > 0.0 and m["design_mismatch_B"] > 0.0
         assert m["switching_gain_r"] >= m["switching_gain_min"]
+
+
+def test_the_analysis_declares_the_mismatch_to_another_remus():
+    """Checked against Hall and Anstee's REMUS (``coefficient_set`` = 2: 1.8 times the axial
+    drag, a 7 % longer fin arm), the declared mismatch grows where those figures act, the
+    surge (drag) and the fin modes (the arm), and eq. 3.12's sufficient bound then asks for more
+    switching gain than the controller has, although it flies that REMUS (tests/test_docking.py).
+    Prestero's unadjusted set differs in quadratic resistance, which vanishes from the
+    linearisation at trim: only the roll mode sees it, through its added mass (K_pdot five times
+    lower, the roll inertia 23 % lower), and the pitch and yaw that fail in flight look as they
+    do on set 0."""
+    from auvdock_plant.parameters import COEFFICIENT_SETS
+    reps = {k: sliding_mode_report(plant=COEFFICIENT_SETS[k]) for k in (0, 1, 2)}
+    m = {k: reps[k]["modes"] for k in reps}
+    assert reps[0]["passed"]
+    assert m[2]["surge"]["design_mismatch_A"] > 5 * m[0]["surge"]["design_mismatch_A"]
+    for name in ("dive", "steer"):
+        assert m[2][name]["design_mismatch_A"] > 2 * m[0][name]["design_mismatch_A"]
+        assert m[2][name]["switching_gain_min"] > m[0][name]["switching_gain_min"]
+    assert not reps[2]["passed"] and m[2]["surge"]["switching_gain_min"] > m[2]["surge"]["switching_gain_r"]
+    for name in ("dive", "steer"):
+        assert m[1][name]["design_mismatch_A"] == pytest.approx(m[0][name]["design_mismatch_A"], abs=0.005)
+    assert m[1]["roll"]["design_mismatch_A"] > 5 * m[0]["roll"]["design_mismatch_A"]
