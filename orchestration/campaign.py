@@ -112,17 +112,25 @@ NAVIGATION_MODES = ("perfect", "sensors")
 CONTROLLERS = ("smc", "pid")
 
 
+def _amended_table(text, table, keys, lines):
+    """``text`` with the ``[table]`` lines of ``keys`` replaced by ``lines`` at the table's end (a key
+    given twice would not parse); the table is appended if the text has none."""
+    old = text.splitlines()
+    start = next((i for i, line in enumerate(old) if line.strip() == f"[{table}]"), None)
+    if start is None:
+        old += ["", f"[{table}]"]
+        start = len(old) - 1
+    end = next((i for i in range(start + 1, len(old)) if old[i].lstrip().startswith("[")), len(old))
+    body = [line for line in old[start + 1:end] if line.split("=")[0].strip().strip('"') not in keys]
+    return "\n".join(old[:start + 1] + body + lines + old[end:]) + "\n"
+
+
 def _with_inputs(spec, added, lines):
     """The spec with ``added`` inputs at the end of ``[inputs]`` (so that every other input
     draws as before), its text amended with ``lines`` so that ``campaign rerun`` repeats it."""
     inputs = {k: v for k, v in spec.inputs.items() if k not in added}
     inputs.update(added)
-    old = spec.text.splitlines()
-    start = next(i for i, line in enumerate(old) if line.strip() == "[inputs]")
-    end = next((i for i in range(start + 1, len(old)) if old[i].lstrip().startswith("[")), len(old))
-    body = [line for line in old[start + 1:end] if line.split("=")[0].strip() not in added]
-    text = old[:start + 1] + body + lines + old[end:]
-    return replace(spec, inputs=inputs, text="\n".join(text) + "\n")
+    return replace(spec, inputs=inputs, text=_amended_table(spec.text, "inputs", added, lines))
 
 
 def with_navigation(spec, mode):
@@ -152,20 +160,10 @@ def with_overrides(spec, overrides):
     its own ``[overrides]``; its text amended so that ``campaign rerun`` repeats them."""
     if not overrides:
         return spec
-    merged = {**(spec.overrides or {}), **overrides}
-    lines = [line for line in spec.text.splitlines()]
-    start = next((i for i, line in enumerate(lines) if line.strip() == "[overrides]"), None)
-    if start is None:
-        lines += ["", "[overrides]"]
-        start = len(lines) - 1
-    end = next((i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("[")), len(lines))
-    # a key given twice would not parse: drop the spec's own line for a key overridden here
-    body = [line for line in lines[start + 1:end]
-            if line.split("=")[0].strip().strip('"') not in overrides]
-    added = [f'"{k}" = {str(v).lower() if isinstance(v, bool) else v}      # auvdock campaign --set'
+    lines = [f'"{k}" = {str(v).lower() if isinstance(v, bool) else v}      # auvdock campaign --set'
              for k, v in overrides.items()]
-    text = lines[:start + 1] + body + added + lines[end:]
-    return replace(spec, overrides=merged, text="\n".join(text) + "\n")
+    return replace(spec, overrides={**(spec.overrides or {}), **overrides},
+                   text=_amended_table(spec.text, "overrides", overrides, lines))
 
 
 def draw(inputs, seed, index):

@@ -242,6 +242,10 @@ def _cmd_analyse(args):
         value = numbers if attr == "poles" else numbers[0]
         gains = replace(gains, **{mode: replace(mg, **{attr: value})})
     from auvdock_plant.parameters import COEFFICIENT_SETS, toward_unadjusted
+    if args.plant_set not in COEFFICIENT_SETS or not 0.0 <= args.unadjusted_fraction <= 1.0:
+        print(f"error: --plant-set must be one of {sorted(COEFFICIENT_SETS)} and --unadjusted-fraction "
+              f"within [0, 1] (the plant FMU's ranges)", file=sys.stderr)
+        return 2
     plant = toward_unadjusted(COEFFICIENT_SETS[args.plant_set], args.unadjusted_fraction)
     report = sliding_mode_report(gains, h=args.step, uncertainty=args.uncertainty, plant=plant)
     report["plant"] = {"coefficient_set": args.plant_set, "unadjusted_fraction": args.unadjusted_fraction}
@@ -364,7 +368,7 @@ def main(argv=None):
                    help="declared relative uncertainty of each coefficient group (default 0.2)")
     a.add_argument("--set", metavar="MODE.ATTR=VALUE", type=_gain_override, action="append",
                    default=[], help="override a gain, e.g. dive.poles=-0.3,-0.4,-0.5 or roll.lam=3")
-    a.add_argument("--plant-set", type=int, choices=(0, 1, 2), default=0,
+    a.add_argument("--plant-set", type=int, default=0,
                    help="the plant's coefficient_set to check the design against (default 0, the "
                         "set the design model was identified on)")
     a.add_argument("--unadjusted-fraction", type=float, default=0.0,

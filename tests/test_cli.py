@@ -76,6 +76,14 @@ def test_bad_stop_time_is_refused_before_anything_runs(tmp_path):
     assert proc.returncode == 2 and "error:" in proc.stderr and "whole number" in proc.stderr
 
 
+@pytest.mark.parametrize("args", [["--plant-set", "3"], ["--unadjusted-fraction", "1.5"]])
+def test_analyse_refuses_a_plant_the_plant_fmu_has_not(args):
+    """A parameter set the plant does not have, or a fraction past the unadjusted set, is refused
+    (it would otherwise be extrapolated) and named."""
+    proc = auvdock("analyse", *args)
+    assert proc.returncode == 2 and "error:" in proc.stderr and args[0] in proc.stderr
+
+
 def test_run_failure_is_reported_with_component_variable_and_time(tmp_path):
     """Both stern planes hard over pitch the vehicle into a loop: at 85 deg of pitch the plant
     discards the step. The command exits 2 and names the component, the call, the time and the
