@@ -262,6 +262,31 @@ def test_a_docking_start_has_the_swell_a_homing_leaves(navigation):
     assert err[0.0] > 2 * err[0.02] and err[0.0] > 0.3 * rate, (err, rate)
 
 
+def test_the_swell_prior_believes_the_water_at_the_vehicle_as_well_as_it_knows_it():
+    """The docking start's water prior: the mean within 2 cm/s and the orbital state the
+    water-track sample less that mean, so the two errors cancel in their sum, the water's
+    velocity at the vehicle, which is then known to the water track's noise.  Over 300 seeds
+    the spread of that sum's error matches the spread its covariance gives (the sample
+    spread's standard error over 900 samples is 2.4 %; 15 % allowed).  A diagonal prior
+    believed it sqrt(3) times worse than it is (1.73 at a 2 cm/s prior and water track).
+    Checked on the estimator itself: its covariance is not an FMU output."""
+    from auvdock_navigation.estimator import Navigator, Truth
+    params = NavigationParams(wave_period=8.0, wave_direction=math.radians(60.0), water_prior=0.02,
+                              water_mean_x=0.1, water_mean_y=-0.2, water_mean_z=0.0)
+    orbital = np.array([0.15, 0.26, -0.2])
+    truth = Truth([2.0, 0, 0, 0, 0, 0], [0, 0, 10.0, 0, 0, 0], np.array([0.1, -0.2, 0.0]) + orbital,
+                  [0.1, 0.05, 0.0], [300.0, 0, 10.0], [0, 0.1, 0], 0.0, 10.0)
+    err, believed = [], []
+    for seed in range(300):
+        nav = Navigator(params, seed=seed, truth=truth)
+        err.append(nav.cur[:, 0] + nav.cur[:, 1] - truth.current)
+        believed.append([np.sqrt(np.array([1.0, 1.0, 0.0]) @ P @ np.array([1.0, 1.0, 0.0])) for P in nav.Pc])
+    err, believed = np.ravel(err), np.ravel(believed)
+    ratio = float(np.std(err) / np.sqrt(np.mean(believed ** 2)))
+    assert abs(ratio - 1.0) < 0.15, ratio
+    assert abs(float(np.mean(err))) < 4 * float(np.std(err)) / math.sqrt(err.size)
+
+
 @pytest.mark.parametrize("z_mean, expected_error", [(10.0, 0.0), (0.0, 0.45)])
 def test_the_heave_prior_holds_the_excursion_within_its_spread(navigation, z_mean, expected_error):
     """A docking start at the crest of a 0.45 m heave, with what a homing leaves (the heave known

@@ -165,7 +165,7 @@ class Navigator:
         self.pending = []           # (t_deliver, t_sample, order, kind, payload)
         self.history = []           # (t, x, attitude) after each measure
         self.counts = {"lbl": 0, "usbl": 0, "camera": 0, "rejected": 0}
-        z = draws(s, "prior", 0, 20)[0]
+        z = draws(s, "prior", 0, 23)[0]
         tr = truth
         # the start: a fix of the vehicle (LBL-grade) and the station's reported position
         self.att = ahrs_sample(tr.nu, tr.eta, p.ahrs_angle_noise, p.ahrs_heading_noise,
@@ -196,7 +196,7 @@ class Navigator:
         self.dock_psi = tr.dock_psi + p.dock_heading_noise * z[11]
         self.dock_psi_var = max(p.dock_heading_noise, 1e-4) ** 2
         v_bt, v_wt = dvl_sample(tr.nu, tr.eta, tr.current, p.dvl(), p.dvl_water_noise,
-                                self.bias["dvl"], np.r_[z[17:20], z[17:20]])
+                                self.bias["dvl"], z[17:23])
         self.vel = np.column_stack([v_bt, np.zeros(3)])
         self.Pv = np.array([np.diag([max(p.dvl_noise, 1e-3) ** 2, max(p.imu_accel_bias, 1e-4) ** 2])
                             for _ in range(3)])
@@ -204,7 +204,8 @@ class Navigator:
         self._imu_prev = (self.t, tr.nu[0:3].copy())   # the IMU integrates from here
         c0 = rotation_zyx(*self.att[0:3]) @ (v_bt - v_wt)
         self.cur_nis = np.ones(3)    # the current filter's mean NIS per axis (its adaptation)
-        var0 = max(p.dvl_water_noise, 1e-3) ** 2
+        # the first current is the bottom track less the water track: both tracks' noise
+        var0 = max(p.dvl_water_noise, 1e-3) ** 2 + p.dvl_noise ** 2
         if p.wave_period > 0.0 and p.water_prior > 0.0:
             # a docking start with what a homing's filter leaves: the mean it had settled on and
             # the swell's phase, each within the prior's spread (as the heave's).  From one
@@ -214,7 +215,11 @@ class Navigator:
             mean = np.array([p.water_mean_x, p.water_mean_y, p.water_mean_z]) + p.water_prior * zw[0:3]
             rate = np.asarray(tr.current_dot, float) / (2 * math.pi / p.wave_period)
             self.cur = np.column_stack([mean, c0 - mean, rate + p.water_prior * zw[3:6]])
-            self.Pc = np.array([np.diag([p.water_prior ** 2, var0 + p.water_prior ** 2, p.water_prior ** 2])
+            # the orbital state is the sample less the mean, so it carries the mean's error with
+            # the opposite sign: their sum, the water at the vehicle, is known to the water
+            # track's noise (a diagonal prior believed it 2 sigma^2 less well)
+            s2 = p.water_prior ** 2
+            self.Pc = np.array([[[s2, -s2, 0.0], [-s2, var0 + s2, 0.0], [0.0, 0.0, s2]]
                                 for _ in range(3)])
         elif p.wave_period > 0.0:    # [mean, p, s] per axis, see _Q_MEAN
             self.cur = np.column_stack([c0, np.zeros(3), np.zeros(3)])
