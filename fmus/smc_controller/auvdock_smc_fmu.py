@@ -94,5 +94,7 @@ class SmcController(AutopilotSlave):
         log = None if self._guidance is None else self._guidance.log
         self._ctrl.after_go_around = log is not None and log.go_arounds > 0
         self._ctrl.axis_approach = log is not None and log.axis_approach
+        # each approach gathers its own integral states
+        self._ctrl.approach = 0 if log is None else log.attempts
         cmd, self._s = self._ctrl.update(y, ref, h, current, current_rate)
         return cmd

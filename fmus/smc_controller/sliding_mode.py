@@ -137,6 +137,11 @@ class SlidingModeController:
         the run-in: the dive mode then slides on ``approach_dive_surface``, with
         ``gains.approach_dive``'s reaching law, unless an approach was missed
         before (``after_go_around``: then the first approach's dive gains).
+    approach : int
+        Set by the host: the docking approach being flown (the guidance's
+        attempts, 0 before the first).  When it changes the integral states
+        restart from zero: they hold the steady error of the flight before it
+        (a homing at its own speed, a go-around), not the approach's.
     """
 
     def __init__(self, gains=DEFAULT_GAINS, model=None):
@@ -164,6 +169,8 @@ class SlidingModeController:
         # on an approach down the docking axis the dive mode slides on the approach
         # surface, with its gains (SmcGains.approach_dive)
         self.axis_approach = False
+        self.approach = 0
+        self._integrals_approach = 0     # the approach the integral states were gathered on
         self._k_alpha, self._k_beta = self._quasi_steady_flow_angles()
         fin_cols = [CONTROL_INPUTS.index(k) for k in ("delta_s", "delta_r", "delta_rol")]
         # fin effectiveness per u^2, at the design speed
@@ -350,6 +357,12 @@ class SlidingModeController:
         """
         y = np.asarray(y, dtype=float)
         c = np.r_[np.asarray(current, dtype=float), np.asarray(current_rate, dtype=float)]
+        if self.approach != self._integrals_approach:
+            # carried from a homing into the approach in a swell, they had wound up to the
+            # homing's error: 120 homing starts of campaigns/envelope.toml at e_int = 0.25 m
+            # missed by 3.8 cm (median), 2.9 cm restarted (2.6 cm with no integral states)
+            self.integrals = dict.fromkeys(self.integrals, 0.0)
+            self._integrals_approach = self.approach
         g, model = self.gains, self.model
         act = self.actuators
         nu_dot = model.accelerations(y[0:6], y[6:12], act, c[:3], c[3:])
