@@ -268,7 +268,7 @@ def test_the_swell_prior_believes_the_water_at_the_vehicle_as_well_as_it_knows_i
     velocity at the vehicle, which is then known to the water track's noise.  Over 300 seeds
     the spread of that sum's error matches the spread its covariance gives (the sample
     spread's standard error over 900 samples is 2.4 %; 15 % allowed).  A diagonal prior
-    believed it sqrt(3) times worse than it is (1.73 at a 2 cm/s prior and water track).
+    believed it 1.7 times worse than it is (its variance 2 sigma^2 too large: 0.62 here).
     Checked on the estimator itself: its covariance is not an FMU output."""
     from auvdock_navigation.estimator import Navigator, Truth
     params = NavigationParams(wave_period=8.0, wave_direction=math.radians(60.0), water_prior=0.02,
