@@ -242,9 +242,14 @@ def _cmd_analyse(args):
         value = numbers if attr == "poles" else numbers[0]
         gains = replace(gains, **{mode: replace(mg, **{attr: value})})
     from auvdock_plant.parameters import COEFFICIENT_SETS, toward_unadjusted
-    if args.plant_set not in COEFFICIENT_SETS or not 0.0 <= args.unadjusted_fraction <= 1.0:
-        print(f"error: --plant-set must be one of {sorted(COEFFICIENT_SETS)} and --unadjusted-fraction "
-              f"within [0, 1] (the plant FMU's ranges)", file=sys.stderr)
+    # the plant FMU's ranges: beyond them the analysis would extrapolate
+    if args.plant_set not in COEFFICIENT_SETS:
+        print(f"error: --plant-set {args.plant_set}: the plant has sets {sorted(COEFFICIENT_SETS)}",
+              file=sys.stderr)
+        return 2
+    if not 0.0 <= args.unadjusted_fraction <= 1.0:
+        print(f"error: --unadjusted-fraction {args.unadjusted_fraction}: must be within [0, 1]",
+              file=sys.stderr)
         return 2
     plant = toward_unadjusted(COEFFICIENT_SETS[args.plant_set], args.unadjusted_fraction)
     report = sliding_mode_report(gains, h=args.step, uncertainty=args.uncertainty, plant=plant)

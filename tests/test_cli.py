@@ -76,12 +76,15 @@ def test_bad_stop_time_is_refused_before_anything_runs(tmp_path):
     assert proc.returncode == 2 and "error:" in proc.stderr and "whole number" in proc.stderr
 
 
-@pytest.mark.parametrize("args", [["--plant-set", "3"], ["--unadjusted-fraction", "1.5"]])
-def test_analyse_refuses_a_plant_the_plant_fmu_has_not(args):
+@pytest.mark.parametrize("args, other", [(["--plant-set", "3"], "--unadjusted-fraction"),
+                                         (["--unadjusted-fraction", "1.5"], "--plant-set")])
+def test_analyse_refuses_a_plant_the_plant_fmu_has_not(args, other):
     """A parameter set the plant does not have, or a fraction past the unadjusted set, is refused
-    (it would otherwise be extrapolated) and named."""
+    (it would otherwise be extrapolated): the message names that option and its value, not the
+    other one."""
     proc = auvdock("analyse", *args)
-    assert proc.returncode == 2 and "error:" in proc.stderr and args[0] in proc.stderr
+    assert proc.returncode == 2 and "error:" in proc.stderr
+    assert f"{args[0]} {args[1]}" in proc.stderr and other not in proc.stderr
 
 
 def test_run_failure_is_reported_with_component_variable_and_time(tmp_path):
