@@ -472,6 +472,45 @@ def test_with_precise_fixes_the_filter_finds_the_compass_bias_and_reaches_the_fl
         assert rms > 3.0 * floor, (rms, floor)
 
 
+@pytest.mark.parametrize("bias_known", [True, False])
+def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
+    """The relative fixes' compass-bias column, on noise-free sensors: the vehicle holds still
+    10 m from the station, 3 m to the side, both positions known to a millimetre, the compass
+    0.5 degree off (AHRS bias).  A fix turned to NED by the biased heading is off the true
+    line of sight by b - b_hat, 5 cm across at that range.  Told the bias exactly, the filter
+    must see no innovation: the station relative to the vehicle within 3 mm, and the bias
+    estimate within 0.03 degree (the update once counted b_hat twice: 3.6 cm off).  Starting
+    from b_hat = 0 (prior 0.5 degree), the fixes alone must find b (a wrong sign in the
+    column drives b_hat to -b).  Checked on the estimator itself: the
+    bias estimate is not an FMU output."""
+    from auvdock_navigation.estimator import _B, Navigator, Truth
+    quiet = dict(dvl_noise=0.0, dvl_water_noise=0.0, dvl_bias=0.0, ahrs_angle_noise=0.0,
+                 ahrs_angle_bias=0.0, ahrs_heading_noise=0.0, ahrs_rate_noise=0.0, ahrs_rate_bias=0.0,
+                 imu_accel_noise=0.0, imu_accel_bias=0.0, depth_noise=0.0, depth_bias=0.0,
+                 lbl_noise=1e-3, usbl_range_noise=0.0, usbl_bearing_noise=0.0, usbl_dropout=0.0,
+                 usbl_drop_far=0.0, camera_range_fraction=0.0, camera_bearing_noise=0.0,
+                 camera_dropout=0.0, launcher_prior=1e-3, drift_prior=1e-3, heave_prior=1e-3,
+                 dock_heading_noise=0.0, compass_bias_prior=P.ahrs_heading_bias)
+    dock, eta = np.array([10.0, 3.0, 10.0]), np.array([0.0, 0.0, 10.0, 0.0, 0.0, 0.0])
+    truth = Truth(np.zeros(6), eta, np.zeros(3), np.zeros(3), dock, np.zeros(3), math.pi, 10.0)
+    for seed in range(1, 4):
+        nav = Navigator(NavigationParams(**quiet), seed=seed, truth=truth)
+        bias = float(nav.bias["ahrs"][2])
+        assert abs(bias) > math.radians(0.05), bias     # a bias worth finding
+        nav.x[_B] = bias if bias_known else 0.0
+        for k in range(30):
+            nav.measure(k * H, truth)
+            nav.propagate(H)
+        assert nav.counts["usbl"] + nav.counts["camera"] >= 15    # 3 s of 1 s and 0.2 s fixes
+        # the noise-free fixes (believed to 1 mm, the update's floor) hold the station relative
+        # to the vehicle within 3 mm; each position keeps its own prior's error (1 mm: 5 mm)
+        assert np.abs((nav.x[3:6] - nav.x[0:3]) - (dock - eta[0:3])).max() < 3e-3, (seed, nav.x[0:6])
+        assert np.abs(nav.x[0:3] - eta[0:3]).max() < 5e-3, (seed, nav.x[0:3])
+        # the priors' millimetres at 10 m are 0.008 degree of bearing (1 sigma), which the bias
+        # may take; a wrong sign would leave it 2 |b| > 0.1 degree off
+        assert abs(nav.x[_B] - bias) < math.radians(0.03), (seed, nav.x[_B], bias)
+
+
 @pytest.mark.slow
 def test_navigated_lane_change_on_centimetre_sensors(built):
     """The lane change on a centimetre-grade LBL (5 cm each second), a quartz depth cell (1 cm

@@ -395,9 +395,13 @@ class Navigator:
             H[:, 0:3] = -np.eye(3)
             H[:, 3:6] = np.eye(3)
             H[2, 8] = 1.0
-            # the fix turned to NED by psi_m - b_hat: off the true line of sight by b - b_hat
+            # the fix turned to NED by psi_m - b_hat: off the true line of sight by b - b_hat,
+            # y = d + (b - b_hat) J.  The update's model is linear, z = H x with the column J
+            # for b, so it is handed z = y + b_hat J (the fix turned by psi_m alone, to first
+            # order): handing it y counted b_hat twice, 5 cm at 10 m for a 0.5 deg bias
             H[0, _B], H[1, _B] = -y[1], y[0]
-            if self._joint_update(y, H, cov + np.eye(3) * 1e-6, t_s):
+            z = y + H[:, _B] * self._at(t_s)[0][_B]
+            if self._joint_update(z, H, cov + np.eye(3) * 1e-6, t_s):
                 self.counts[kind] += 1
             if kind == "usbl":         # the station's heading, sent in the reply
                 var = max(p.dock_heading_noise, 1e-4) ** 2
