@@ -257,7 +257,8 @@ def _navigated(make_system, name):
         if ctrl.parameters.get("start_phase") == 2:
             params.update(DOCKING_START_KNOWLEDGE)
         if not any(c.name == "launcher" for c in system.components):
-            params["docking_range"] = 0.0       # no station: LBL throughout
+            # no station: LBL throughout, and no relative fixes
+            params.update(docking_range=0.0, station=False)
         nav = Component("navigation", "resources/Navigation.fmu",
                         fmu_connectors(fmu_paths["Navigation"]), params)
         # the navigation's estimate of the water's acceleration lags a swell too far to be

@@ -415,6 +415,9 @@ def test_navigated_lane_change(built):
     within 3 sigma of the navigation's belief; depth, from the pressure cell, within 20 cm."""
     res = run(built, "lane-change-nav")
     late = res["time"] >= 40.0
+    # no launcher, no station: LBL only (its unwired inputs once put a transponder at the origin)
+    assert res["navigation.usbl_fixes"][-1] == 0 and res["navigation.camera_fixes"][-1] == 0
+    assert res["navigation.lbl_fixes"][-1] >= 15
     assert np.abs(res["navigation.Y_nav"][late] - 2.0).max() < 0.15
     assert np.abs(res["navigation.Z_nav"][late] - 12.0).max() < 0.15
     truth = np.hypot(res["plant.X"] - res["navigation.X_nav"], res["plant.Y"] - res["navigation.Y_nav"])
@@ -509,6 +512,24 @@ def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
         # the priors' millimetres at 10 m are 0.008 degree of bearing (1 sigma), which the bias
         # may take; a wrong sign would leave it 2 |b| > 0.1 degree off
         assert abs(nav.x[_B] - bias) < math.radians(0.03), (seed, nav.x[_B], bias)
+
+
+@pytest.mark.parametrize("station", [True, False])
+def test_relative_fixes_only_where_a_station_is(station):
+    """10 m from a station for 3 s: with ``station`` the transponder (1 s) and the camera
+    (0.2 s, 10 % dropouts) give fixes; without one (a lane change) none, whatever the
+    launcher inputs say."""
+    from auvdock_navigation.estimator import Navigator, Truth
+    eta = np.array([0.0, 0.0, 10.0, 0.0, 0.0, 0.0])
+    truth = Truth(np.zeros(6), eta, np.zeros(3), np.zeros(3), [10.0, 0.0, 10.0], np.zeros(3), math.pi, 10.0)
+    nav = Navigator(replace(P, station=station), seed=1, truth=truth)
+    for k in range(30):
+        nav.measure(k * H, truth)
+        nav.propagate(H)
+    if station:
+        assert nav.counts["usbl"] >= 2 and nav.counts["camera"] >= 10, nav.counts
+    else:
+        assert nav.counts["usbl"] == 0 and nav.counts["camera"] == 0, nav.counts
 
 
 @pytest.mark.slow

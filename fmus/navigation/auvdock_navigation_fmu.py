@@ -61,6 +61,11 @@ class Navigation(CheckedSlave):
                           vmin=0, vmax=2 ** 31 - 1, description="seed of every sensor's noise and bias")
         for f in fields(NavigationParams):
             unit, text = PARAMETER_DOCS[f.name]
+            if isinstance(f.default, bool):
+                setattr(self, f.name, f.default)
+                self.add_variable(f.name, "Boolean", causality=PAR, variability=Fmi2Variability.fixed,
+                                  description=text)
+                continue
             setattr(self, f.name, float(f.default))
             lo, hi = (-MAX_WATER, MAX_WATER) if f.name in SIGNED else (0.0, None)
             self.add_variable(f.name, causality=PAR, unit=unit if unit != "1" else None, vmin=lo, vmax=hi,
@@ -74,7 +79,8 @@ class Navigation(CheckedSlave):
                      self.launcher_Z_mean)   # (the mean depth is estimated; its input sets the prior)
 
     def _params(self):
-        p = NavigationParams(**{f.name: float(getattr(self, f.name)) for f in fields(NavigationParams)})
+        p = NavigationParams(**{f.name: (bool if isinstance(f.default, bool) else float)(getattr(self, f.name))
+                                for f in fields(NavigationParams)})
         problems = p.problems()
         if problems:
             raise ValueError("; ".join(problems))

@@ -273,7 +273,7 @@ class Navigator:
         rel_body = R.T @ (tr.dock - tr.eta[0:3])
         for order, name in enumerate(("ahrs", "dvl", "depth", "lbl", "usbl", "camera")):
             k = self.clocks[name].due(t)
-            if k is None:
+            if k is None or (name in ("usbl", "camera") and not p.station):
                 continue
             z, u = draws(s, name, k, 6)
             latency = getattr(p, f"{name}_latency")

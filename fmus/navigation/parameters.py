@@ -49,6 +49,11 @@ class NavigationParams:
     # on the station's SSBL and camera fixes alone (paper sec. 4), so that a fix stepping the
     # vehicle's position cannot step its geometry to the cage
     docking_range: float = 30.0
+    # a docking station is in the water: its USBL/SSBL transponder and its camera target give
+    # the relative fixes.  False (a lane change, no station): none are taken; the launcher
+    # inputs, unwired, would otherwise put a transponder at their defaults (the origin), whose
+    # fixes anchored the dead reckoning as no LBL-only vehicle is anchored
+    station: bool = True
     usbl_period: float = 1.0
     usbl_range_noise: float = 0.1
     usbl_bearing_noise: float = _deg(1.0)
@@ -150,6 +155,8 @@ PARAMETER_DOCS = {
     "lbl_latency": ("s", "LBL fix latency (travel and fix computation)"),
     "docking_range": ("m", "within this range of the station LBL fixes are not used (docking: "
                            "relative navigation on SSBL and camera, paper sec. 4)"),
+    "station": ("1", "a docking station is in the water: its USBL/SSBL transponder and camera "
+                     "target give relative fixes; false: none (a lane change, no launcher)"),
     "usbl_period": ("s", "USBL/SSBL ping period (the station's transponder)"),
     "usbl_range_noise": ("m", "USBL range noise, 1 sigma"),
     "usbl_bearing_noise": ("rad", "USBL azimuth and elevation noise, 1 sigma"),
