@@ -47,6 +47,9 @@ GUIDANCE_PARAMETERS = (
                                       "the docking point"),
     ("align_tol", "rad", 0.01, 1.5, "docked (belief): hull x axis within this of the "
                                     "docking axis at the docking plane (the cone's half-angle)"),
+    ("pursuit_time", "s", 0.0, 60.0, "terminal pursuit: in docking stages 1 and 2 the reference "
+                                      "turns from the path toward the line of sight to the "
+                                      "docking aim point by 1 - t_go / pursuit_time (0: off)"),
     ("max_closing_speed", "m/s", 0.5, 10.0, "the station's largest closing speed: docked "
                                             "(belief) only below it, and the docking speed is "
                                             "lowered to keep 90 % of it"))

@@ -144,6 +144,13 @@ class GuidanceParams:
     # current and the cage's drift toward the vehicle keep the closing speed
     # under CLOSING_MARGIN of it
     max_closing_speed: float = 2.5
+    # terminal pursuit over the approach [s] (0: off): in stages 1 and 2 the CB's reference
+    # line turns from the phase's (the stage-1 path, the docking axis) toward the line of
+    # sight to the point where the nose is to meet the axis, by w = 1 - t_go / pursuit_time;
+    # the position error it must null shrinks by 1 - w (see _terminal_pursuit).  120 docking
+    # starts of campaigns/envelope.toml (seed 10), median miss: off 7.7 cm; 4 s 4.5, 6 s 3.5,
+    # 8 s 3.3, 10 s 3.4, 15 s 3.7 cm.  120 homing starts: off 2.6; 4 s 2.2, 6 s 2.1 cm
+    pursuit_time: float = 8.0
 
 
 # fly at most this share of the station's closing-speed limit (the surge loop's
@@ -852,6 +859,48 @@ class DockingGuidance:
 
     def _fly(self, pos, speed, launcher):
         """The reference of the present phase, and the distance from it (no transitions here)."""
+        ref, dist = self._phase_reference(pos, speed, launcher)
+        if self.log.phase in (Phase.STAGE1, Phase.STAGE2) and self.p.pursuit_time > 0.0:
+            ref = self._terminal_pursuit(ref, pos, launcher)
+        return ref, dist
+
+    def _terminal_pursuit(self, ref, pos, launcher):
+        """The reference turned toward the line of sight to the docking aim point.
+
+        The aim point P is where the CB would be on the axis reference with the
+        nose at the docking plane (the axis moved across by the nose's offset,
+        at the heave aimed at).  The reference line passes through
+        Q = B + w (x - B), B the phase's reference point and x the CB, with the
+        direction unit((1 - w) t_B + w (P - x)/|P - x|): the position error
+        left is (1 - w) of the phase's, and the rest becomes a course toward P.
+        An error that the sliding dynamics (poles -0.35 to -0.45 1/s) would
+        null in seconds is then flown out as a heading, which the hull
+        follows faster; a hull aimed along the line of sight meets the plane
+        with its nose at P's offset: the nose leads the CB along the line.
+        """
+        p = self.p
+        w = min(max(1.0 - self._t_go / p.pursuit_time, 0.0), 1.0)
+        if w <= 0.0:
+            return ref
+        axis_ref = self._axis_reference(launcher, ref.u_ref)
+        los = np.asarray(axis_ref.point) - pos
+        if float(los @ launcher.axis) <= 0.5 * p.nose_offset:
+            return ref                 # at the aim point: the line of sight is undefined
+        cg = math.cos(ref.gamma)
+        t_b = np.array([cg * math.cos(ref.psi), cg * math.sin(ref.psi), -math.sin(ref.gamma)])
+        d = unit((1.0 - w) * t_b + w * unit(los))
+        # B: the closest point of the phase's line to the CB (the axis reference's point is
+        # the docking point ahead, the path's already the closest)
+        b = np.asarray(ref.point) + float((pos - np.asarray(ref.point)) @ t_b) * t_b
+        point = b + w * (pos - b)
+        velocity = (1.0 - w) * np.asarray(ref.velocity) + w * np.asarray(axis_ref.velocity)
+        return replace(ref, point=tuple(point), psi=math.atan2(d[1], d[0]),
+                       gamma=math.atan2(-d[2], math.hypot(d[0], d[1])),
+                       psi_rate=(1.0 - w) * ref.psi_rate, gamma_rate=(1.0 - w) * ref.gamma_rate,
+                       velocity=tuple(velocity))
+
+    def _phase_reference(self, pos, speed, launcher):
+        """The phase's own reference and the distance from it."""
         phase, p = self.log.phase, self.p
         if self._task is not None:
             return self._hold_reference(pos, launcher)
