@@ -92,6 +92,20 @@ def started(fmu_path, name, parameters=None, t0=0.0):
     return inst
 
 
+def docking_campaign_pair(built, tmp_path_factory, spec, overrides):
+    """The docking-start campaign ``spec`` (TOML text) flown once per entry of ``overrides``
+    (name -> TOML lines of an [overrides] table, empty for none), the same draws each time:
+    name -> rows."""
+    from auvdock.campaign import load_spec, run_campaign
+    rows = {}
+    for name, lines in overrides.items():
+        path = tmp_path_factory.mktemp("campaign") / "spec.toml"
+        path.write_text(spec + (f"\n[overrides]\n{lines}\n" if lines else ""))
+        rows[name] = run_campaign(load_spec(path), path.parent / "out", {"docking": built["docking"]},
+                                  workers=2, progress=False)
+    return rows
+
+
 # pythonfmu 0.7.0's binary reads freed memory in its exit-time destructor
 # (finalizePythonInterpreter, see auvdock.cli.console); depending on the heap
 # layout a process that loaded our FMUs can abort after its work is done.

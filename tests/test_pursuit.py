@@ -12,8 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from auvdock.campaign import load_spec, run_campaign
 from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
+from conftest import docking_campaign_pair
 
 SPEC = """
 [campaign]
@@ -33,14 +33,8 @@ stop_time = 12.0
 
 @pytest.fixture(scope="module")
 def pursuit_runs(built, tmp_path_factory):
-    ssps = {"docking": built["docking"]}
-    rows = {}
-    for on in (True, False):
-        path = tmp_path_factory.mktemp("pursuit") / "pursuit.toml"
-        extra = "" if on else '\n[overrides]\n"controller.pursuit_time" = 0.0\n'
-        path.write_text(SPEC + extra)
-        rows[on] = run_campaign(load_spec(path), path.parent / "out", ssps, workers=2, progress=False)
-    return rows
+    return docking_campaign_pair(built, tmp_path_factory, SPEC,
+                                 {True: "", False: '"controller.pursuit_time" = 0.0'})
 
 
 def _first_misses(rows):

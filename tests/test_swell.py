@@ -10,7 +10,7 @@ feedback.  Each run is a docking start 10 m in front, judged by the launcher.
 import numpy as np
 import pytest
 
-from auvdock.campaign import load_spec, run_campaign
+from conftest import docking_campaign_pair
 
 SPEC = """
 [campaign]
@@ -33,13 +33,8 @@ stop_time = 12.0
 
 @pytest.fixture(scope="module")
 def swell_runs(built, tmp_path_factory):
-    ssps = {"docking": built["docking"]}
-    rows = {}
-    for follow in (True, False):
-        path = tmp_path_factory.mktemp("swell") / "swell.toml"
-        path.write_text(SPEC + f'\n[overrides]\n"controller.follow_flow" = {str(follow).lower()}\n')
-        rows[follow] = run_campaign(load_spec(path), path.parent / "out", ssps, workers=2, progress=False)
-    return rows
+    return docking_campaign_pair(built, tmp_path_factory, SPEC,
+                                 {f: f'"controller.follow_flow" = {str(f).lower()}' for f in (True, False)})
 
 
 def _first_misses(rows):
