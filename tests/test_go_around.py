@@ -23,17 +23,22 @@ def test_gentler_go_around_captures_the_heavy_corner_within_three_attempts(built
     spec = load_spec(SPEC)
     ssps = {n: str(built[n]) for n in ("docking", "homing-docking")}
     same = {f"controller.retry_steer_pole{k + 1}": p for k, p in enumerate(DEFAULT_GAINS.steer.poles)}
+    # the gentler poles' own effect is measured without the terminal pursuit (fix 15), which
+    # came after them; the shipped autopilot flies both
+    off = {"controller.pursuit_time": 0.0}
     results = {}
-    for name, over in (("gentle", {}), ("same", same)):
+    for name, over in (("shipped", {}), ("gentle", off), ("same", {**same, **off})):
         rows = run_indices(spec, ssps, HARD, seed=10, overrides=over)
         assert all(r["error"] == "" for r in rows), [r["error"] for r in rows]
         results[name] = {r["index"]: r for r in rows}
-    gentle = sum(_within_3(r) for r in results["gentle"].values())
-    same = sum(_within_3(r) for r in results["same"].values())
+    within = {name: sum(_within_3(r) for r in rows.values()) for name, rows in results.items()}
     # the first approaches are the same flights; only what follows a go-around differs
     for i in HARD:
         assert results["gentle"][i]["first_attempt_captured"] == results["same"][i]["first_attempt_captured"]
     # on the first approach's poles all five missed three times before the nose's trim
     # pitch was fed (fix 13), two come in with it; the gentler poles bring in at least four,
     # and at least two more than the first approach's poles do
-    assert gentle >= 4 and gentle - same >= 2, (gentle, same)
+    assert within["gentle"] >= 4 and within["gentle"] - within["same"] >= 2, within
+    # with the pursuit too, as shipped, at least four of the five (measured: four; the pursuit
+    # alone, on the first approach's poles, also brings in four)
+    assert within["shipped"] >= 4, within

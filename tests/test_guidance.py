@@ -141,7 +141,9 @@ def test_stage2_aims_at_the_heave_where_the_nose_will_meet_it(phase_deg):
     non-drifting docking point: the depth it is given is the docking point's depth when the
     nose gets there, (6 - nose_offset) / 2 s on, from the known period's prediction.
     """
-    p = GuidanceParams(heave_period=7.0)
+    # the axis reference itself: the terminal pursuit (on by default) turns it toward the
+    # aim point, whose depth is this one (tests/test_pursuit.py)
+    p = GuidanceParams(heave_period=7.0, pursuit_time=0.0)
     g = DockingGuidance(p, Phase.STAGE2)
     lm = LauncherMotion(X0=6.0, Z0=10.0, heave_amplitude=0.4, heave_period=7.0,
                         heave_phase=math.radians(phase_deg))

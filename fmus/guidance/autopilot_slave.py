@@ -64,6 +64,9 @@ class AutopilotSlave(CheckedSlave):
     # ground velocity out of its references, so that it can follow a nose offset that
     # swings with a wave (see the parameter's description)
     follow_flow_default = True
+    # pursuit_time's default [s]: the guidance's (the terminal pursuit of issue 10 C), or an
+    # autopilot's own where its loops gain nothing from it
+    pursuit_time_default = GuidanceParams().pursuit_time
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -121,7 +124,7 @@ class AutopilotSlave(CheckedSlave):
                           description="mode 1 starts with 1 homing or 2 docking stage 1")
         gp = GuidanceParams()
         for name, unit, lo, hi, text in GUIDANCE_PARAMETERS:
-            setattr(self, name, getattr(gp, name))
+            setattr(self, name, self.pursuit_time_default if name == "pursuit_time" else getattr(gp, name))
             self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
         self.stage1_maxiter = gp.stage1_maxiter
         self.add_variable("stage1_maxiter", "Integer", causality=PAR, vmin=1, vmax=10000,
