@@ -869,10 +869,11 @@ class DockingGuidance:
 
         The aim point P is where the CB would be on the axis reference with the
         nose at the docking plane (the axis moved across by the nose's offset,
-        at the heave aimed at).  The reference line passes through
-        Q = B + w (x - B), B the phase's reference point and x the CB, with the
-        direction unit((1 - w) t_B + w (P - x)/|P - x|): the position error
-        left is (1 - w) of the phase's, and the rest becomes a course toward P.
+        at the heave aimed at).  With w = 1 - t_go / pursuit_time, the reference
+        line passes through Q = B + w (x - B), B the closest point of the
+        phase's line (direction t_B) to the CB x, with the direction
+        unit((1 - w) t_B + w (P - x)/|P - x|): the position error left is
+        (1 - w) of the phase's, and the rest becomes a course toward P.
         An error that the sliding dynamics (poles -0.35 to -0.45 1/s) would
         null in seconds is then flown out as a heading, which the hull
         follows faster; a hull aimed along the line of sight meets the plane
