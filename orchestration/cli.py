@@ -236,7 +236,8 @@ def _figure_override(text):
     name, sep, value = text.partition("=")
     if not sep:
         raise argparse.ArgumentTypeError(f"expected FIGURE=VALUE, got {text!r}")
-    if name not in {f.name for f in fields(NavigationParams)}:
+    # the figures are the numeric parameters (a switch such as ``station`` is not one)
+    if name not in {f.name for f in fields(NavigationParams) if not isinstance(f.default, bool)}:
         raise argparse.ArgumentTypeError(f"the navigation has no figure {name!r}")
     try:
         return name, float(value)

@@ -140,5 +140,7 @@ def test_floor_reports_the_lbl_floor_and_refuses_an_unknown_figure():
     assert "depth floor: 5.0 cm" in shipped.stdout
     bad = auvdock("floor", "--set", "lbl_noize=0.05")
     assert bad.returncode == 2 and "'lbl_noize'" in bad.stderr
+    bad = auvdock("floor", "--set", "station=0")        # a switch, not a figure
+    assert bad.returncode == 2 and "'station'" in bad.stderr
     bad = auvdock("floor", "--set", "lbl_period=0")
     assert bad.returncode == 2 and "lbl_period" in bad.stderr

@@ -124,8 +124,9 @@ class AutopilotSlave(CheckedSlave):
                           description="mode 1 starts with 1 homing or 2 docking stage 1")
         gp = GuidanceParams()
         for name, unit, lo, hi, text in GUIDANCE_PARAMETERS:
-            setattr(self, name, self.pursuit_time_default if name == "pursuit_time" else getattr(gp, name))
+            setattr(self, name, getattr(gp, name))
             self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
+        self.pursuit_time = self.pursuit_time_default
         self.stage1_maxiter = gp.stage1_maxiter
         self.add_variable("stage1_maxiter", "Integer", causality=PAR, vmin=1, vmax=10000,
                           variability=Fmi2Variability.fixed,
