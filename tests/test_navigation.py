@@ -15,8 +15,8 @@ import pytest
 
 from auvdock_fmu_base.signals import LAUNCHER, NAVIGATED, RIGID_BODY_STATES, navigated
 from auvdock_navigation.parameters import NavigationParams
-from auvdock_navigation.sensors import (ahrs_sample, bias_draws, draws, dvl_sample, ranging_covariance,
-                                        ranging_sample)
+from auvdock_navigation.sensors import (ahrs_sample, attitude_turn_covariance, bias_draws, draws, dvl_sample,
+                                        ranging_covariance, ranging_sample)
 from conftest import started
 
 H = 0.1
@@ -69,6 +69,33 @@ def test_ranging_noise_grows_with_range(sensor):
         np.testing.assert_allclose(fixes.mean(0), rel, atol=4 * np.sqrt(np.diag(cov)).max() / math.sqrt(N))
     # the spread across the line of sight grows in proportion to range
     np.testing.assert_allclose(spreads[10.0][1:] / spreads[2.0][1:], 5.0, rtol=0.08)
+
+
+@pytest.mark.parametrize("rel_body, attitude", [
+    ([10.0, 0.0, 0.0], [0.0, 0.0, 0.0]),                 # the dock dead ahead, level
+    ([6.0, -2.0, 1.5], [0.08, -0.15, 2.3]),              # off to one side, rolled and pitched
+])
+def test_the_attitude_noise_turns_a_fix_about_each_angle_s_own_axis(rel_body, attitude):
+    """A body fix turned to NED by a noisy AHRS attitude: its spread is what the filter takes
+    for it.  The heading's 0.3 deg moves a fix dead ahead only sideways; its depth moves by the
+    pitch's 0.1 deg (taken as the largest noise about every axis, it was 3 times too wide)."""
+    from auvdock_fmu_base.kinematics import rotation_zyx
+    rel_body, attitude = np.array(rel_body), np.array(attitude)
+    eta = np.r_[0.0, 0.0, 10.0, attitude]
+    turned = np.array([rotation_zyx(*ahrs_sample(np.zeros(6), eta, P.ahrs_angle_noise, P.ahrs_heading_noise,
+                                                 P.ahrs_rate_noise, np.zeros(6), draws(7, "ahrs", k, 6)[0])[0:3])
+                       @ rel_body for k in range(N)])
+    cov = attitude_turn_covariance(rel_body, attitude, P.ahrs_angle_noise, P.ahrs_heading_noise)
+    # the sample spread's standard error is 1.1 %; the turn is linearised, and its second
+    # order, r sigma^2 / 2, is 0.1 mm at 10 m for 0.3 deg
+    sd = np.sqrt(np.diag(cov))
+    np.testing.assert_allclose(turned.std(0), sd, rtol=0.05, atol=5e-4)
+    # the cross terms (the sample correlation's standard error is 1.6 %)
+    np.testing.assert_allclose(np.cov(turned.T), cov, atol=0.05 * np.outer(sd, sd).max() + 1e-7)
+    if not attitude.any():
+        r = float(np.linalg.norm(rel_body))
+        np.testing.assert_allclose(math.sqrt(cov[1, 1]), r * P.ahrs_heading_noise, rtol=1e-9)
+        np.testing.assert_allclose(math.sqrt(cov[2, 2]), r * P.ahrs_angle_noise, rtol=1e-9)
 
 
 def test_ranging_dropouts_and_field_of_view():

@@ -14,14 +14,20 @@ Three Kalman filters, each small enough for a millisecond step:
   ``compass_bias_prior`` gives it a prior (0, the default: b stays 0 and
   the filter is the ten-state one): with 1 m LBL fixes every 5 s the
   estimate fits their noise, and the lane change's largest cross-track error
-  from 40 s rose from 0.48 to 0.68 m (median of 6 seeds), though its rms
-  error is the lower; with fixes of a few centimetres a bias of 0.5 degrees,
-  1.7 cm/s across the track at 2 m/s, is the error that is left.  USBL and camera fixes
+  from 40 s rose from 0.53 to 0.70 m (median of 6 seeds); inside the docking
+  range, where only relative fixes are taken, nothing pins it, and a 1.3 deg
+  bias was estimated at -0.5 deg.  With fixes of a few centimetres a bias of
+  0.5 degrees, 1.7 cm/s across the track at 2 m/s, is the error that is
+  left.  Not estimated, a compass bias turns the station's relative fixes
+  with the vehicle's own track, so the docking, flown in that turned frame,
+  keeps its geometry; the station's estimate is then off its belief by the
+  bias times the range (5-7 sigma at 100-300 m for a bias over 1 deg).  USBL and camera fixes
   measure the station *relative* to the vehicle, so an LBL fix moves the
   station's estimate with the vehicle's through their correlation and the
   relative geometry the docking flies on is kept.  The measurement model of a
   relative fix is nonlinear in the attitude (the body-axis fix is turned to
-  NED with the measured attitude); its covariance is linearised there.
+  NED with the measured attitude); its covariance is linearised about the
+  predicted point, and the fix is debiased for its bearing noise.
 * **Velocity over ground**, body axes, ``[v, b]`` per axis: integrated from the
   IMU's delta-velocity (b its accelerometer bias, a random walk) and
   corrected by the DVL bottom track, as an INS-aided DVL navigator does; the
@@ -44,8 +50,9 @@ import numpy as np
 from auvdock_fmu_base.kinematics import rotation_zyx
 
 from .parameters import MAX_DELAY, NavigationParams
-from .sensors import (SOUND_SPEED, SampleClock, ahrs_sample, bias_draws, depth_sample, draws, dvl_sample,
-                      lbl_sample, ranging_covariance, ranging_sample)
+from .sensors import (SOUND_SPEED, SampleClock, ahrs_sample, attitude_turn_covariance, bias_draws,
+                      depth_sample, draws, dvl_sample, lbl_sample, ranging_covariance, ranging_debiased,
+                      ranging_sample)
 
 __all__ = ["Truth", "Navigator", "HISTORY"]
 
@@ -386,10 +393,25 @@ class Navigator:
         else:
             fix, heading, spec = payload
             Rb = self._rotation(t_s)
-            cov = ranging_covariance(fix, spec)
-            # the attitude's noise turns the fix too
-            r = float(np.linalg.norm(fix))
-            cov = Rb @ cov @ Rb.T + np.eye(3) * (r * max(p.ahrs_heading_noise, p.ahrs_angle_noise)) ** 2
+            x_s, att = self._at(t_s)[0:2]
+            # the fix's covariance linearised about the predicted point, as an EKF's R is: about
+            # the measured one, the tight range axis leans with each fix's bearing error, and the
+            # update drew the station out along the line of sight by about r s^2 / 2 per angle
+            # (15-20 cm at 300 m for a 1 deg USBL, at 3-5 times the filter's belief)
+            predicted = Rb.T @ (x_s[3:6] - x_s[0:3] + np.array([0.0, 0.0, x_s[8]]))
+            cov = ranging_covariance(predicted, spec)
+            fix = ranging_debiased(fix, spec)
+            # the attitude's error turns the fix too, each angle about its own axis: the
+            # heading's only sideways.  (Taken as the largest noise about every axis, it counted
+            # a fix's depth 1.6 times noisier than it is, 6.3 against 3.9 cm at 10 m, and the
+            # heave's mean, which the fixes' depth carries, came late.)  Roll and pitch have no
+            # bias state: their bias is counted in each fix's spread.  The compass's is not
+            # (where it is not estimated): it turns the whole picture about the vehicle, which
+            # the docking flies in, and counted per fix it slowed the lateral fixes' take-up
+            # (docking-nav, 16 seeds: median 4.5 against 3.9 cm)
+            angle = math.hypot(p.ahrs_angle_noise, p.ahrs_angle_bias)
+            cov = Rb @ cov @ Rb.T + attitude_turn_covariance(fix, (att[0], att[1], att[2] - x_s[_B]),
+                                                             angle, p.ahrs_heading_noise)
             y = Rb @ fix
             H = np.zeros((3, N))
             H[:, 0:3] = -np.eye(3)

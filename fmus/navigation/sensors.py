@@ -56,7 +56,7 @@ from auvdock_fmu_base.kinematics import rotation_zyx
 
 __all__ = ["SensorSpec", "RangingSpec", "SENSOR_IDS", "SampleClock", "draws", "bias_draws",
            "dvl_sample", "ahrs_sample", "depth_sample", "lbl_sample", "ranging_sample",
-           "ranging_covariance", "SOUND_SPEED"]
+           "ranging_covariance", "ranging_debiased", "attitude_turn_covariance", "SOUND_SPEED"]
 
 SOUND_SPEED = 1500.0        # [m/s], for the acoustic travel time
 
@@ -190,6 +190,40 @@ def ranging_sample(rel_body, spec, noise, u):
     az += spec.noise_bearing * noise[1]
     el += spec.noise_bearing * noise[2]
     return rm * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), -math.sin(el)])
+
+
+def ranging_debiased(fix, spec):
+    """A ranging fix [m, body] with the mean its bearing noise takes off it put back.
+
+    With azimuth and elevation each off by a zero-mean error of spread s, the mean of
+    cos(el) cos(az) is shrunk by exp(-s^2) and that of sin(el) by exp(-s^2 / 2): the fix
+    falls short along the line of sight by r s^2, 9 cm at 300 m for a 1 deg USBL.
+    """
+    s2 = spec.noise_bearing ** 2
+    return np.asarray(fix, float) * np.array([math.exp(s2), math.exp(s2), math.exp(0.5 * s2)])
+
+
+def attitude_turn_covariance(rel_body, attitude, angle_noise, heading_noise):
+    """Covariance [m^2, NED] that the attitude's noise adds to a body fix turned to NED.
+
+    The fix is turned by R(phi, theta, psi) of the measured attitude, so each angle's
+    error moves it by that angle's column of d(R v)/d(phi, theta, psi) (Fossen eq.
+    2.18, R = Rz Ry Rx).  Roll and pitch (``angle_noise``) turn it about the body's
+    x and y axes, the heading about the vertical: the heading's noise moves a fix
+    ahead only sideways, not up or down.
+    """
+    phi, theta, psi = (float(a) for a in attitude)
+    cf, sf, ct, st, cp, sp = (math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                              math.cos(psi), math.sin(psi))
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cf, -sf], [0.0, sf, cf]])
+    Ry = np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
+    Rz = np.array([[cp, -sp, 0.0], [sp, cp, 0.0], [0.0, 0.0, 1.0]])
+    Dx = np.array([[0.0, 0.0, 0.0], [0.0, -sf, -cf], [0.0, cf, -sf]])
+    Dy = np.array([[-st, 0.0, ct], [0.0, 0.0, 0.0], [-ct, 0.0, -st]])
+    Dz = np.array([[-sp, -cp, 0.0], [cp, -sp, 0.0], [0.0, 0.0, 0.0]])
+    v = np.asarray(rel_body, float)
+    J = np.column_stack([Rz @ Ry @ Dx @ v, Rz @ Dy @ Rx @ v, Dz @ Ry @ Rx @ v])
+    return J @ np.diag([angle_noise ** 2, angle_noise ** 2, heading_noise ** 2]) @ J.T
 
 
 def ranging_covariance(rel_body, spec):
