@@ -21,8 +21,9 @@ Three Kalman filters, each small enough for a millisecond step:
   left.  Not estimated, a compass bias turns the station's relative fixes
   with the vehicle's own track, so the docking, flown in that turned frame,
   keeps its geometry; the station's estimate is then off its belief by the
-  bias times the range (5-7 sigma at 100-300 m for a bias over 1 deg).  USBL and camera fixes
-  measure the station *relative* to the vehicle, so an LBL fix moves the
+  bias times the range (4.6-5.6 sigma at 100-300 m for biases of 0.9-1.3
+  deg).  USBL and camera fixes measure the station *relative* to the
+  vehicle, so an LBL fix moves the
   station's estimate with the vehicle's through their correlation and the
   relative geometry the docking flies on is kept.  The measurement model of a
   relative fix is nonlinear in the attitude (the body-axis fix is turned to
