@@ -16,7 +16,7 @@ import pytest
 from auvdock_fmu_base.signals import LAUNCHER, NAVIGATED, RIGID_BODY_STATES, navigated
 from auvdock_navigation.parameters import NavigationParams
 from auvdock_navigation.sensors import (ahrs_sample, attitude_turn_covariance, bias_draws, draws, dvl_sample,
-                                        ranging_covariance, ranging_sample)
+                                        ranging_covariance, ranging_debiased, ranging_sample)
 from conftest import started
 
 H = 0.1
@@ -69,6 +69,23 @@ def test_ranging_noise_grows_with_range(sensor):
         np.testing.assert_allclose(fixes.mean(0), rel, atol=4 * np.sqrt(np.diag(cov)).max() / math.sqrt(N))
     # the spread across the line of sight grows in proportion to range
     np.testing.assert_allclose(spreads[10.0][1:] / spreads[2.0][1:], 5.0, rtol=0.08)
+
+
+def test_a_debiased_far_fix_is_not_short():
+    """A USBL fix 300 m ahead falls short on average by r s^2 (9 cm for 1 deg of bearing
+    noise), which its 0.1 m range noise does not hide over many fixes; debiased, its mean is
+    the truth.  (N = 4000: the mean's standard error along the line of sight is 1.6 mm.)"""
+    spec, rel = P.usbl(), np.array([300.0, 0.0, 0.0])
+    fixes = [ranging_sample(rel, spec, draws(3, "usbl", k, 6)[0], 1.0) for k in range(N)]
+    fixes = np.array([f for f in fixes if f is not None])
+    se = fixes[:, 0].std() / math.sqrt(len(fixes))
+    short = rel[0] * spec.noise_bearing ** 2
+    assert abs((rel[0] - fixes[:, 0].mean()) - short) < 4 * se
+    debiased = np.array([ranging_debiased(f, spec) for f in fixes])
+    assert abs(debiased[:, 0].mean() - rel[0]) < 4 * se
+    # across the line of sight the correction is second order: the mean stays on the axis
+    across = 4 * rel[0] * spec.noise_bearing / math.sqrt(len(fixes))
+    np.testing.assert_allclose(debiased[:, 1:].mean(0), 0.0, atol=across)
 
 
 @pytest.mark.parametrize("rel_body, attitude", [

@@ -227,7 +227,8 @@ def attitude_turn_covariance(rel_body, attitude, angle_noise, heading_noise):
 
 
 def ranging_covariance(rel_body, spec):
-    """Covariance of a ranging fix in body axes [m^2] (linearised about the measured point)."""
+    """Covariance of a ranging fix in body axes [m^2], linearised about the point given (the
+    filter gives the predicted one: see Navigator._deliver)."""
     x, y, z = (float(c) for c in rel_body)
     r = max(math.sqrt(x * x + y * y + z * z), 1e-3)
     los = np.array([x, y, z]) / r
