@@ -54,7 +54,7 @@ def cross_track_floor(params=NavigationParams(), speed=2.0, duration=80.0, h=0.1
         The floor at each time [m], after the fix of that time if one falls there.
     """
     p = params
-    q = p.dvl_noise ** 2 * p.dvl_period + (speed * p.ahrs_heading_noise) ** 2 * p.ahrs_period
+    q = p.dead_reckoning_noise(speed)
     r = max(p.lbl_noise, 1e-6) ** 2
     F = np.array([[1.0, h], [0.0, 1.0]])
     Q = np.diag([q * h, 0.0])

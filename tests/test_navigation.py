@@ -491,8 +491,11 @@ def test_with_precise_fixes_the_filter_finds_the_compass_bias_and_reaches_the_fl
     """80 s on a straight line with 5 cm LBL fixes each second.  Told a prior on the compass
     bias, the filter estimates it: the heading it hands on is within 0.1 degree of the truth
     (the drawn biases are 0.05-0.65 degrees; 40 s of 5 cm fixes pin the bias to about 0.03
-    degree) and its cross-track error over 40-80 s is the floor's (measured 1.25 times it: the
-    floor leaves out the fixes' latency and the filter's wider random walk).  Not told, it
+    degree) and its cross-track error over 40-80 s is the floor's (measured 1.04 times it; the
+    floor leaves out the fixes' latency).  The rms of 6 seeds over 40 s (about 80 independent
+    stretches of the filter's 3 s memory) has a spread of about 8 %, so 0.85-1.2 is 2 sigma
+    about it; the filter that still counted the bias's drift in its random walk, 1.25 times
+    the floor, fails it.  Not told, it
     keeps the bias to within the heading noise's mean (0.015 degree over 400 samples), and the
     bias's cross-track drift (1.7 cm/s per 0.5 degree at 2 m/s) leaves it at several times
     the floor."""
@@ -514,7 +517,7 @@ def test_with_precise_fixes_the_filter_finds_the_compass_bias_and_reaches_the_fl
         else:
             assert abs(mean - bias) < math.radians(0.05), (seed, mean, bias)
     if finds_bias:
-        assert 0.7 * floor < rms < 1.5 * floor, (rms, floor)
+        assert 0.85 * floor < rms < 1.2 * floor, (rms, floor)
     else:
         assert rms > 3.0 * floor, (rms, floor)
 

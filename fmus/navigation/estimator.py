@@ -85,7 +85,13 @@ _Q_ORBITAL = 1e-4           # the oscillator's random walk [(m/s)^2/s] (depth, t
 _ORBITAL_PRIOR = 0.3        # 1 sigma of each oscillator state at t0 [m/s]
 _MAX_HEAVE = 5.0            # [m] larger excursions of the mean input are taken as unwired
 _G = 9.81                   # [m/s^2], deep-water dispersion omega^2 = g k
-_Q_POSITION = 1e-4          # dead-reckoning random walk [m^2/s] (compass bias, DVL scale)
+# dead-reckoning random walk [m^2/s]: with the compass bias not a state, its drift (1.7 cm/s
+# per 0.5 deg at 2 m/s) and the DVL's scale are in it.  Where the bias is a state
+# (compass_bias_prior > 0) the horizontal axes take the white part alone, from the sensor
+# figures (NavigationParams.dead_reckoning_noise, 1.6e-5 on the shipped ones): counting the
+# bias twice kept the gain high, and on 5 cm fixes each second the cross-track error was 1.25
+# times the floor
+_Q_POSITION = 1e-4
 N = 11                      # the EKF's states
 _B = 10                     # the compass bias's state (estimated where compass_bias_prior > 0)
 _Q_COMPASS = 1e-9           # its random walk [rad^2/s]: a deviation that changes with heading
@@ -460,7 +466,9 @@ class Navigator:
         x = self.x.copy()
         x[3:10] = F[3:10, 3:10] @ self.x[3:10]
         x[0:3] += h * v_ned
-        Q = np.diag([_Q_POSITION * h] * 3 + [_Q_STATION * h] * 3 + [_Q_DRIFT * h] * 2
+        q_across = (self.p.dead_reckoning_noise(math.hypot(v_ned[0], v_ned[1]))
+                    if self.p.compass_bias_prior > 0 else _Q_POSITION)
+        Q = np.diag([q_across * h] * 2 + [_Q_POSITION * h] + [_Q_STATION * h] * 3 + [_Q_DRIFT * h] * 2
                     + [_Q_STATION * h] * 2 + [_Q_COMPASS * h if self.p.compass_bias_prior > 0 else 0.0])
         Q[0:3, 0:3] += R @ np.diag(self.Pv[:, 0, 0]) @ R.T * h * h
         self.x, self.P = x, F @ self.P @ F.T + Q

@@ -110,6 +110,13 @@ class NavigationParams:
                            self.camera_bearing_noise, self.camera_latency, self.camera_max_range,
                            self.camera_dropout, 0.0, self.camera_fov)
 
+    def dead_reckoning_noise(self, speed):
+        """Spectral density of the white part of the dead reckoning's horizontal velocity error
+        at ``speed`` over ground [m^2/s]: the DVL's bottom-track noise, and the compass's noise
+        turned into a velocity across the track, q = sigma_dvl^2 T_dvl + (U sigma_psi)^2 T_ahrs.
+        The biases (compass, DVL) are the constant part and not in it."""
+        return self.dvl_noise ** 2 * self.dvl_period + (speed * self.ahrs_heading_noise) ** 2 * self.ahrs_period
+
     def problems(self):
         """What is wrong with these figures, in words (empty if nothing)."""
         out = [f"{f.name} must be finite and >= 0" for f in fields(self) if f.name not in SIGNED
