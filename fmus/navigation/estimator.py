@@ -415,9 +415,10 @@ class Navigator:
             # bias state: their bias is counted in each fix's spread.  The compass's is not
             # (where it is not estimated): it turns the whole picture about the vehicle, which
             # the docking flies in, and counted per fix it slowed the lateral fixes' take-up
-            # (docking-nav, 16 seeds: median 4.5 against 3.9 cm)
+            # (docking-nav, 16 seeds: median 4.5 against 3.9 cm).  Linearised about the predicted
+            # point too, as the range term is
             angle = math.hypot(p.ahrs_angle_noise, p.ahrs_angle_bias)
-            cov = Rb @ cov @ Rb.T + attitude_turn_covariance(fix, (att[0], att[1], att[2] - x_s[_B]),
+            cov = Rb @ cov @ Rb.T + attitude_turn_covariance(predicted, (att[0], att[1], att[2] - x_s[_B]),
                                                              angle, p.ahrs_heading_noise)
             y = Rb @ fix
             H = np.zeros((3, N))
