@@ -188,3 +188,36 @@ def test_an_approach_down_the_axis_is_told_apart_from_a_docking_start():
     g._start_retry(y_10[6:9], np.array([1.0, 0.0, 0.0]), L)
     g.finish_planning()
     assert g.log.phase == Phase.RETRY and not g.log.axis_approach
+
+
+@pytest.mark.parametrize("lateral, docks", [(0.9, False), (0.2, True)])
+def test_an_entry_made_while_stage_1_is_still_planned_is_judged_at_the_plane(lateral, docks):
+    """The funnel is watched while a plan is computed: a vehicle that meets the docking plane
+    on the hold (the axis flown while stage 1 is planned) has made its entry there.
+
+    Envelope seed 12, run 173: a stage-1 plan took 16.6 s, the vehicle flew through the
+    station on the hold, and the watch that began once the plan was ready, 23 m past the
+    station, claimed the docking.  Here a Fig. 5 loop that never converges (replan_tol 0,
+    one unit of work per step) keeps the plan pending while the nose flies a straight line
+    ``lateral`` beside the axis, 10 m in and through the docking plane; the mouth admits
+    0.5 m.
+    """
+    lm = LauncherMotion(X0=12.0, Z0=10.0)
+    g = DockingGuidance(GuidanceParams(replan_tol=0.0, slice_work=1), Phase.STAGE1)
+    x = docking_point(lm, 0.0)[0] - 9.9
+    for k in range(100):
+        L = LauncherState(docking_point(lm, 0.1 * k), docking_velocity(lm, 0.1 * k), 0.0)
+        g.reference(np.array([2.0, 0, 0, 0, 0, 0, x, lateral, 10.0, 0, 0, 0.0]), L, 0.1)
+        ahead = L.position[0] - (x + g.p.nose_offset)      # the nose in front of the plane [m]
+        if g.log.phase != Phase.STAGE1:
+            break
+        # the precondition: still planning before the plane (the first step only observes)
+        assert (g.log.planning or k == 0) and ahead > 0.0
+        x += 0.2
+    assert -0.2 < ahead <= 0.0                  # judged at the step that crossed the plane
+    assert g.log.docked == docks
+    assert g.log.phase == (Phase.DOCKED if docks else Phase.RETRY)
+    assert g.log.go_arounds == (0 if docks else 1)
+    if docks:                                   # the stage-1 plan is dropped, not flown
+        assert not g.log.planning and g.log.plans == 0
+        assert g.log.hull_angle_at_docking == pytest.approx(0.0, abs=1e-9)

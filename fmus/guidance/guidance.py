@@ -784,20 +784,31 @@ class DockingGuidance:
                                                                          (or RETRY)
         STAGE1                  no path yet (a docking start)            judge and plan
         STAGE1                  the path flown to its end                STAGE2
-        STAGE2                  the nose at the docking plane            DOCKED if it came
-                                                                         through the funnel,
+        STAGE1, STAGE2          the nose at the docking plane, a plan    DOCKED if it came
+                                being made or not                        through the funnel,
                                                                          else RETRY
-        any                     a plan still being made                  (wait for it)
+        any other               a plan still being made                  (wait for it)
         ======================  =======================================  =====================
+
+        The funnel's planes are watched on every docking step, planning or
+        not: a stage-1 plan can take longer than the approach (envelope.toml
+        seed 12, run 173, came off its run-in 6 m beside the axis and planned
+        for 16.6 s), and a vehicle that meets the docking plane while the
+        hold flies it down the axis has made its entry.  Watched only once the
+        plan was ready, that run began watching 23 m past the station and
+        claimed the docking there.
         """
         phase, p, L, axis = self.log.phase, self.p, launcher.position, launcher.axis
-        if self._task is not None or phase in (Phase.DOCKED, Phase.SETPOINT):
+        if phase in (Phase.DOCKED, Phase.SETPOINT):
             return
-        hull = self._watch_entry(nose, hull_x, launcher) if phase in (Phase.STAGE1, Phase.STAGE2) else None
-        if phase == Phase.STAGE2:
+        if phase in (Phase.STAGE1, Phase.STAGE2):
+            hull = self._watch_entry(nose, hull_x, launcher)
             if hull is not None:
                 self._judge_entry(pos, vel, hull, launcher)
-        elif phase == Phase.HOMING and (self.follower is None or (
+                return
+        if self._task is not None:
+            return
+        if phase == Phase.HOMING and (self.follower is None or (
                 self._fixes > self._fixes_planned
                 and self.follower.remaining(pos) >= p.replan_min_remaining)):
             direction = vel / max(float(np.linalg.norm(vel)), 1e-6)
@@ -852,6 +863,8 @@ class DockingGuidance:
         if (self.log.lateral_offset_at_mouth <= self.p.capture_radius and hull <= self.p.align_tol
                 and closing <= self.p.max_closing_speed):
             self.log.phase, self.log.docked = Phase.DOCKED, True
+            # a stage-1 plan still being made is moot: the docking axis is flown on
+            self._task, self.log.planning = None, False
         else:
             # past the cage: on along its line while the go-around is planned
             self.log.lateral_offset_at_mouth = math.nan
