@@ -409,7 +409,7 @@ class DockingGuidance:
         self._hold = None             # what is flown meanwhile (see _hold_reference)
         self._lead_in = None          # where the line to the planned path's start begins
         self._current = np.zeros(3)
-        self._entry_prev = None       # (ahead, lateral, hull angle) of the nose at the last stage-2 step
+        self._entry_prev = None       # (ahead, lateral, hull angle) of the nose at the last docking step
         self._heave_known = False
         self._vz_prev = None
         self._z_mean = None
@@ -854,8 +854,8 @@ class DockingGuidance:
         return at_plane(0.0, hull, 2) if ahead <= 0.0 else None
 
     def _judge_entry(self, pos, vel, hull, launcher):
-        """Stage 2, the nose at the docking plane: the vehicle's own judgement of the funnel
-        (see the module docstring)."""
+        """Stage 1 or 2, the nose at the docking plane (a plan pending or not): the vehicle's own
+        judgement of the funnel (see the module docstring)."""
         axis = launcher.axis
         self._entry_prev = None
         self.log.hull_angle_at_docking = hull
