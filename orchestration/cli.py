@@ -330,6 +330,39 @@ def _cmd_validate(args):
     return min(problems, 1)
 
 
+def _cmd_docs(args):
+    import tempfile
+    from .markdown_blocks import stale_pages, write_pages
+    root = Path(args.root)
+    pages = {}
+    try:
+        if args.only in (None, "results"):
+            from .results_docs import results_pages
+            pages.update(results_pages(root))
+        if args.only in (None, "interfaces"):
+            from .interface_docs import interface_pages
+            from .scenarios import FMUS, build_all
+            with tempfile.TemporaryDirectory(prefix="auvdock_docs_") as tmp:
+                build = Path(args.build) if args.build else None
+                fmus = ({n: build / f"{n}.fmu" for n in FMUS} if build
+                        else build_all(tmp, fmus=list(FMUS), scenarios=[]))
+                missing = [str(p) for p in fmus.values() if not Path(p).exists()]
+                if missing:
+                    raise ValueError(f"--build {args.build}: no {', '.join(missing)}")
+                pages.update(interface_pages(fmus, root / "docs"))
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.check:
+        stale = stale_pages(pages)
+        for p in stale:
+            print(f"stale: {p}")
+        return 1 if stale else 0
+    for p in write_pages(pages):
+        print(f"wrote {p}")
+    return 0
+
+
 def console():
     """The ``auvdock`` console script and ``python -m auvdock``: :func:`main`, then a hard exit.
 
@@ -435,5 +468,12 @@ def main(argv=None):
     v = sub.add_parser("validate", help="fmpy validation of FMU files")
     v.add_argument("fmus", nargs="+")
     v.set_defaults(fn=_cmd_validate)
+    d = sub.add_parser("docs", help="regenerate the generated tables of the docs: the FMU pages' interfaces "
+                                    "(from the built FMUs) and the results (from docs/campaigns/*/summary.json)")
+    d.add_argument("--root", default=".", help="the repository root (default: the current folder)")
+    d.add_argument("--build", help="folder of built FMUs to read (default: build them)")
+    d.add_argument("--only", choices=("interfaces", "results"), help="regenerate only these pages")
+    d.add_argument("--check", action="store_true", help="write nothing; exit 1 if a page is stale")
+    d.set_defaults(fn=_cmd_docs)
     args = ap.parse_args(argv)
     return args.fn(args)
