@@ -6,10 +6,22 @@ their connectors, connections, parameter bindings (inline ``ssv`` parameter
 sets, or ``.ssv`` files in the archive) and the default experiment.  Elements
 are written with the literal ``ssd:``/``ssc:``/``ssv:`` prefixes, which OSP
 libcosim's parser requires.
+
+What is written is valid against the SSP 1.0 XML schemas, and carries what
+the engines we run it in need beyond them:
+
+- every ``.ssv`` file names the same parameter set, :data:`PARAMETER_SET`:
+  ecos applies the bindings of one set, named at ``init``;
+- the SSD and its root system are named with identifiers (``-`` becomes
+  ``_``), and both the root system and the default experiment carry an
+  ``org.openmodelica`` vendor annotation (SSP 1.0 sec. 4): OMSimulator's
+  command line creates a system only from its fixed-step master, and
+  accepts only names of the form ``[A-Za-z][A-Za-z0-9_]*``.
 """
 from dataclasses import dataclass, field
 import numbers
 from pathlib import Path
+import re
 import tempfile
 import zipfile
 import xml.etree.ElementTree as ET
@@ -19,12 +31,21 @@ import numpy as np
 from .exceptions import SspError, WiringError
 
 __all__ = ["Component", "Connection", "System", "read_ssp", "write_ssp", "unpack_ssp",
-           "connect_by_name"]
+           "connect_by_name", "identifier", "PARAMETER_SET"]
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
-      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues"}
+      "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+      "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd"}
 _TYPES = ("Real", "Integer", "Boolean", "String")
+
+#: The name of the parameter set every ``.ssv`` file of a written SSP carries, so that an
+#: engine that applies one named set (ecos: ``sim.init(parameter_set=PARAMETER_SET)``)
+#: configures every component.
+PARAMETER_SET = "scenario"
+
+OPENMODELICA = "org.openmodelica"      # the annotation type OMSimulator reads
+_IDENTIFIER = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
 
 
 @dataclass
@@ -57,6 +78,7 @@ class System:
     start_time: float = 0.0
     stop_time: float = 10.0
     root: Path = None   # folder the component sources are relative to
+    step_size: float = 0.1   # the fixed step an engine reads from the file (OMSimulator) [s]
 
     def component(self, name):
         """The component called ``name``."""
@@ -106,9 +128,21 @@ def connect_by_name(source, target):
             if target.connectors.get(n, ("",))[0] == "input"]
 
 
-def _q(tag):
-    prefix, local = tag.split(":")
-    return f"{{{NS[prefix]}}}{local}"
+def identifier(name):
+    """``name`` as an identifier ``[A-Za-z][A-Za-z0-9_]*``: every other character becomes ``_``.
+
+    The SSD and its root system are named so (``lane-change`` -> ``lane_change``);
+    OMSimulator's command line refuses any other name.
+
+    Raises
+    ------
+    SspError
+        If ``name`` does not start with a letter.
+    """
+    ident = re.sub(r"[^A-Za-z0-9_]", "_", str(name))
+    if not _IDENTIFIER.fullmatch(ident):
+        raise SspError(f"system name {name!r} does not start with a letter")
+    return ident
 
 
 def _typed_value(param):
@@ -216,6 +250,10 @@ def read_ssp(path):
     if exp is not None:
         system.start_time = float(exp.get("startTime", 0.0))
         system.stop_time = float(exp.get("stopTime", system.stop_time))
+    master = sys_node.find(f"ssd:Annotations/ssc:Annotation[@type='{OPENMODELICA}']/oms:Annotations/"
+                           "oms:SimulationInformation/oms:FixedStepMaster", NS)
+    if master is not None and master.get("stepSize"):
+        system.step_size = float(master.get("stepSize"))
     return system
 
 
@@ -235,6 +273,15 @@ def _ssv_value(parent, value):
     ET.SubElement(parent, f"ssv:{kind}", value=text)
 
 
+def _openmodelica_annotation(parent):
+    """Give ``parent`` an ``ssd:Annotations`` holding one ``org.openmodelica`` annotation;
+    returns its ``oms:SimulationInformation`` element, for the caller to fill."""
+    annotation = ET.SubElement(ET.SubElement(parent, "ssd:Annotations"), "ssc:Annotation",
+                               type=OPENMODELICA)
+    oms = ET.SubElement(annotation, "oms:Annotations", {"xmlns:oms": NS["oms"]})
+    return ET.SubElement(oms, "oms:SimulationInformation")
+
+
 def write_ssp(system, path, fmus):
     """Write ``system`` as an SSP archive holding its FMUs and its parameter values.
 
@@ -247,10 +294,11 @@ def write_ssp(system, path, fmus):
     fmus : dict
         Component source (as in the system) -> FMU file to pack.
     """
+    name = identifier(system.name)
     doc = ET.Element("ssd:SystemStructureDescription", {
         "xmlns:ssd": NS["ssd"], "xmlns:ssc": NS["ssc"], "xmlns:ssv": NS["ssv"],
-        "version": "1.0", "name": system.name})
-    sys_node = ET.SubElement(doc, "ssd:System", name=system.name)
+        "version": "1.0", "name": name})
+    sys_node = ET.SubElement(doc, "ssd:System", name=name)
     elements = ET.SubElement(sys_node, "ssd:Elements")
     files = {}
     for comp in system.components:
@@ -265,19 +313,26 @@ def write_ssp(system, path, fmus):
                                     "ssd:ParameterBinding", source=ssv_name)
             binding.set("type", "application/x-ssp-parameter-set")
             pset = ET.Element("ssv:ParameterSet", {"xmlns:ssv": NS["ssv"], "xmlns:ssc": NS["ssc"],
-                                                   "version": "1.0", "name": comp.name})
+                                                   "version": "1.0", "name": PARAMETER_SET})
             params = ET.SubElement(pset, "ssv:Parameters")
             for pname, value in comp.parameters.items():
                 _ssv_value(ET.SubElement(params, "ssv:Parameter", name=pname), value)
             ET.indent(pset)
             files[ssv_name] = ET.tostring(pset, encoding="unicode", xml_declaration=True)
-    conns = ET.SubElement(sys_node, "ssd:Connections")
-    for c in system.connections:
-        ET.SubElement(conns, "ssd:Connection", startElement=c.start_element,
-                      startConnector=c.start_connector, endElement=c.end_element,
-                      endConnector=c.end_connector)
-    ET.SubElement(doc, "ssd:DefaultExperiment", startTime=repr(float(system.start_time)),
-                  stopTime=repr(float(system.stop_time)))
+    if system.connections:          # the schema wants at least one Connection, or none of the element
+        conns = ET.SubElement(sys_node, "ssd:Connections")
+        for c in system.connections:
+            ET.SubElement(conns, "ssd:Connection", startElement=c.start_element,
+                          startConnector=c.start_connector, endElement=c.end_element,
+                          endConnector=c.end_connector)
+    # OMSimulator's defaults (a fixed-step master, every signal in <name>_res.mat at every step),
+    # written out: without them its command line makes no system and warns of old content
+    ET.SubElement(_openmodelica_annotation(sys_node), "oms:FixedStepMaster", description="oms-ma",
+                  stepSize=repr(float(system.step_size)))
+    exp = ET.SubElement(doc, "ssd:DefaultExperiment", startTime=repr(float(system.start_time)),
+                        stopTime=repr(float(system.stop_time)))
+    _openmodelica_annotation(exp).attrib.update(resultFile=f"{name}_res.mat", loggingInterval="0.0",
+                                                bufferSize="10", signalFilter=".*")
     ET.indent(doc)
     with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("SystemStructure.ssd", ET.tostring(doc, encoding="unicode", xml_declaration=True))
