@@ -67,6 +67,9 @@ def _cmd_run(args):
         if args.engine == "libcosim":
             from .libcosim_runner import simulate_libcosim
             res = simulate_libcosim(ssp, settings)
+        elif args.engine == "ecos":
+            from .ecos_runner import simulate_ecos
+            res = simulate_ecos(ssp, settings)
         else:
             res = simulate(system, settings)
     except CosimError as exc:
@@ -363,8 +366,8 @@ def main(argv=None):
     r.add_argument("--step", type=float, default=0.1, help="communication step [s] (default 0.1)")
     r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
     r.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi")
-    r.add_argument("--engine", choices=("fmpy", "libcosim"), default="fmpy",
-                   help="our fmpy master (default) or DNV's OSP libcosim, on the same SSP")
+    r.add_argument("--engine", choices=("fmpy", "libcosim", "ecos"), default="fmpy",
+                   help="our fmpy master (default), DNV's OSP libcosim or NTNU's ecos, on the same SSP")
     r.add_argument("--current", type=float, default=None,
                    help="docking: current speed [m/s] toward -Y and -Z (launcher drifts against it)")
     r.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",
