@@ -79,15 +79,18 @@ def _stacked(t, series, ylabels, title, path):
     return path
 
 
+_SLIDING_MODES = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
+
+
 def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
-    """Paper Figs. 7-10: errors, inputs, sliding variables, and the mode II state on its plane.
+    """Paper Figs. 7-10: errors, inputs, and, for a sliding-mode controller (one that records
+    its sliding variables ``s_<mode>``), those variables and the mode II state on its plane.
 
     Parameters
     ----------
     refs : dict
         ``u``, ``Y``, ``Z`` references [m/s, m].
     """
-    from auvdock_smc.sliding_mode import SlidingModeController
     out_dir = Path(out_dir)
     t = res.time
     P = lambda v: res[f"{plant}.{v}"]  # noqa: E731
@@ -117,11 +120,20 @@ def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
     files.append(out_dir / "inputs.png")
     fig.savefig(files[-1], dpi=110)
     plt.close(fig)
+    if all(f"{ctrl}.s_{m}" in res for m, _ in _SLIDING_MODES):
+        files += _plot_sliding_modes(res, out_dir, refs, plant, ctrl)
+    return files
 
-    modes = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
-    files.append(_stacked(t, [C(f"s_{m}") for m, _ in modes], [f"s_{m} [{u}]" for m, u in modes],
-                          "Sliding variables of the four modes (cf. paper Fig. 9)",
-                          out_dir / "sliding_surfaces.png"))
+
+def _plot_sliding_modes(res, out_dir, refs, plant, ctrl):
+    """Paper Figs. 9-10: the four sliding variables, and the dive-mode state on its plane."""
+    from auvdock_smc.sliding_mode import SlidingModeController
+    t = res.time
+    P = lambda v: res[f"{plant}.{v}"]  # noqa: E731
+    files = [_stacked(t, [res[f"{ctrl}.s_{m}"] for m, _ in _SLIDING_MODES],
+                      [f"s_{m} [{u}]" for m, u in _SLIDING_MODES],
+                      "Sliding variables of the four modes (cf. paper Fig. 9)",
+                      out_dir / "sliding_surfaces.png")]
 
     # Fig. 10: the dive-mode state (flight-path angle, e_Z, q) and its sliding plane
     ctl = SlidingModeController()
