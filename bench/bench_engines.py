@@ -25,7 +25,7 @@ from auvdock.exceptions import CosimError
 from auvdock.libcosim_runner import simulate_libcosim
 from auvdock.master import SimulationSettings, simulate
 from auvdock.scenarios import SCENARIOS, build_all
-from auvdock.ssp import read_ssp
+from auvdock.ssp import identifier, read_ssp
 
 ROOT = Path(__file__).resolve().parent.parent
 BEGIN, END = "<!-- bench_engines: begin -->", "<!-- bench_engines: end -->"
@@ -91,6 +91,16 @@ def command(engine, name):
     return f"`auvdock run {name}`" if engine == "fmpy" else f"`auvdock run {name} --engine {engine}`"
 
 
+def omsimulator_commands(names):
+    """OMSimulator's command line for each SSP: it takes the stop time from --stopTime only."""
+    lines = ["| SSP | OMSimulator command line |", "|---|---|"]
+    for name in names:
+        stop = SCENARIOS[name].stop_time
+        lines.append(f"| `{name}.ssp` | `OMSimulator --stepSize=0.1 --stopTime={stop:g} "
+                     f"--resultFile={identifier(name)}_res.mat {name}.ssp` |")
+    return lines
+
+
 def markdown(table, host):
     lines = ["| SSP | " + " | ".join(f"{e}: result; largest deviation [m]; wall [s]" for e in ENGINES) + " |",
              "|---|" + "---|" * len(ENGINES)]
@@ -107,7 +117,7 @@ def markdown(table, host):
     lines.append(f"C host (`python -m pytest tests/test_c_host.py`): the controller FMU, fed the inputs "
                  f"of a 10 s fmpy docking run, {'gives the same outputs bit for bit' if passed else 'FAILED'}"
                  f" ({seconds:.0f} s, with the build).")
-    return "\n".join(lines)
+    return "\n".join(lines + ["", *omsimulator_commands(table)])
 
 
 def write_between_markers(path, text):

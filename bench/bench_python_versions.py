@@ -101,17 +101,18 @@ def compare(rows):
 def table(rows):
     """The rows as a Markdown table."""
     lines = ["| Python | numpy | scipy | install | `auvdock run docking` | capture time [s] | "
-             "nose miss [m] | largest position difference from the first [m] | same CSV bytes |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "capture time - the first's [s] | nose miss [m] | largest position difference from the "
+             "first [m] | same CSV bytes |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["result"] != "ran":
-            lines.append(f"| {r['python']} | | | {r['result']}: {' / '.join(r.get('said', []))[-160:]} "
-                         f"| | | | | |")
+            said = r.get("said") or [""]
+            lines.append(f"| {r['python']} | | | {r['result']}: `{said[-1][:120]}` | | | | | | |")
             continue
-        diff = r["max_position_difference_m"]
         lines.append(f"| {r['python_patch']} | {r['numpy']} | {r['scipy']} | ok ({r['install_s']:.0f} s) | "
                      f"captured: {r['captured']} ({r['run_s']:.0f} s) | {r['t_captured_s']:.6f} | "
-                     f"{r['nose_miss_m']:.4f} | {diff:.3g} | {r['same_csv_bytes']} |")
+                     f"{r['capture_time_difference_s']:.2g} | {r['nose_miss_m']:.4f} | "
+                     f"{r['max_position_difference_m']:.3g} | {r['same_csv_bytes']} |")
     return "\n".join(lines)
 
 

@@ -107,7 +107,8 @@ def simulate_ecos(path: Union[str, Path], settings: SimulationSettings) -> Resul
         An SSP archive as written by :func:`auvdock.ssp.write_ssp`.
     settings : SimulationSettings
         ``step_size``, ``start_time``, ``stop_time``, ``parameters``, ``stop_when``,
-        ``stop_delay`` and ``output`` are used; the coupling is ecos's own (Jacobi).
+        ``stop_delay`` and ``output`` are used; the coupling is ecos's own (Jacobi), and
+        ``progress`` is not called (the child reports only at the end).
 
     Returns
     -------
@@ -116,7 +117,8 @@ def simulate_ecos(path: Union[str, Path], settings: SimulationSettings) -> Resul
     Raises
     ------
     CosimError
-        When ecos fails or its process dies; ``error.results`` holds the rows recorded.
+        When ecos fails, an output is not finite, or the child process dies;
+        ``error.results`` holds the rows recorded.
     """
     if settings.coupling != "jacobi":
         raise ValueError("ecos couples with its fixed-step (Jacobi) algorithm only")
@@ -170,6 +172,9 @@ def _run(run):
             t = t0 + k * h          # ecos adds h up; the row's time is computed, as the master's
             row = [float(get(ident)) for get, ident in readers]
             recorder.record([t] + row)
+            bad = next((c for c, v in zip(columns, row) if not math.isfinite(v)), None)
+            if bad:                 # as the master: a non-finite output ends the run
+                raise RuntimeError(f"output {bad} = {row[columns.index(bad)]} at t = {t:.6g} s")
             if watch is not None:
                 if deadline == math.inf and row[watch] != 0.0:
                     deadline = t + run["stop_delay"]

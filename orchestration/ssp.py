@@ -288,7 +288,8 @@ def write_ssp(system, path, fmus):
     Parameters
     ----------
     system : System
-        Component sources are written as ``resources/<file name>``.
+        Component sources are written as ``resources/<file name>``; the SSD and
+        its root system are named :func:`identifier` of ``system.name``.
     path : path-like
         The .ssp file to write.
     fmus : dict
