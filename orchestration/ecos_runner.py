@@ -17,6 +17,14 @@ ecos runs in a child process, ``python -m auvdock.ecos_runner``:
 - a crash in native code (ecos segfaults, for one, when the FMUs cannot
   import scipy) then fails the run with a :class:`CosimError` naming the
   child's exit, and leaves the caller alive.
+
+The child inherits the caller's environment as it is when the run starts.
+BLAS reads its thread count from it (``OPENBLAS_NUM_THREADS`` and the like)
+when numpy and scipy load it, and the count changes the last bits of its
+sums, and through SLSQP a plan: a campaign, which sets one thread for its
+workers, leaves its process computing with the count it loaded and its
+children with one.  Runs compare bit for bit when they are made in
+processes with the same variables.
 """
 import argparse
 import importlib.metadata
