@@ -3,14 +3,18 @@
 
 The packages are copied under their import names into ``resources/``, which
 pythonfmu puts first on ``sys.path``; the FMU then needs only the third-party
-packages (numpy, scipy) from the interpreter that loads it.
+packages (numpy, scipy) from the interpreter that loads it.  The binary's
+exit-time double release is patched out (:mod:`auvdock.host_safety`).
 """
 import importlib
 from pathlib import Path
 import shutil
 import tempfile
+import warnings
 
 from pythonfmu import FmuBuilder
+
+from .host_safety import patch_fmu
 
 __all__ = ["package_dir", "build_fmu"]
 
@@ -54,4 +58,8 @@ def build_fmu(script, packages, dest, **options):
             staged.append(target)
         script_copy = staging / Path(script).name
         shutil.copy2(script, script_copy)
-        return Path(FmuBuilder.build_FMU(script_copy, dest=dest, project_files=staged, **options))
+        fmu = Path(FmuBuilder.build_FMU(script_copy, dest=dest, project_files=staged, **options))
+    if not patch_fmu(fmu):
+        warnings.warn(f"{fmu}: not pythonfmu 0.7.0's binary; its exit-time double release is not patched "
+                      f"(see auvdock.host_safety)")
+    return fmu
