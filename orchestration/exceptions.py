@@ -1,7 +1,7 @@
 # exceptions.py - the master's error types
-"""Errors raised by the co-simulation master and the SSP reader."""
+"""Errors raised by the co-simulation master, the SSP reader, and for bad input."""
 
-__all__ = ["CosimError", "SspError", "WiringError"]
+__all__ = ["CosimError", "SspError", "WiringError", "InputError", "unknown_name"]
 
 
 class SspError(ValueError):
@@ -33,3 +33,27 @@ class CosimError(RuntimeError):
         text = f"component {component!r} failed in {call} at t = {time:.6g} s ({said}{what}"
         text += "FMU log: " + (" | ".join(self.messages) if self.messages else "nothing logged") + ")"
         super().__init__(text)
+
+
+class InputError(ValueError):
+    """Bad input to the command line or a campaign spec; the message names the input.
+
+    The command line prints it as one line and exits 2, before anything is written.
+    """
+
+
+def unknown_name(lacks, name, known):
+    """InputError for ``name``, which is not one of ``known``: the nearest known name is suggested.
+
+    Parameters
+    ----------
+    lacks : str     what lacks the name, as the start of the message: "spec.toml [inputs]: no input"
+    name : str
+    known : iterable of str
+    """
+    import difflib
+    known = sorted(set(map(str, known)))
+    near = difflib.get_close_matches(str(name), known, n=1, cutoff=0.6)
+    hint = (f"; did you mean {near[0]!r}?" if near
+            else f" (known: {', '.join(known)})" if len(known) <= 12 else "")
+    return InputError(f"{lacks} {name!r}{hint}")

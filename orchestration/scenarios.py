@@ -418,7 +418,8 @@ class CampaignSystem:
     ``figures(results, out_dir) -> paths``; ``rates``: name -> test of a row,
     reported with Wilson intervals; ``success``: the rate shown while running;
     ``statistics``: row fields summarised by median; ``heatmaps``: (x, y)
-    pairs of inputs over which ``success`` is mapped.
+    pairs of inputs over which ``success`` is mapped; ``inputs``: the inputs a
+    spec may give, name -> None for a number or the tuple of words it may take.
     """
 
     ssps: tuple
@@ -429,11 +430,24 @@ class CampaignSystem:
     success: str
     statistics: tuple
     heatmaps: tuple
+    inputs: dict
 
 
 DOCK_DEPTH = 10.0           # docking-point mean depth in the docking SSPs [m]
 DOCK_DISTANCE = 10.0        # docking start: the launcher this far ahead [m] (paper 5.2)
 WATER_PRIOR = 0.02          # a docking start's swell estimate, 1 sigma per axis [m/s] (see _docking_campaign_config)
+
+
+# the inputs _docking_campaign_config reads: None for a number, else the words it takes
+DOCKING_CAMPAIGN_INPUTS = {
+    "start": ("docking", "homing"), "navigation": ("perfect", "sensors"), "controller": ("smc", "pid"),
+    **dict.fromkeys((
+        "heave_amplitude", "heave_period", "heave_phase_deg", "current_speed", "current_direction_deg",
+        "current_down", "wave_amplitude", "wave_period", "wave_direction_deg", "drift_speed",
+        "drift_direction_deg", "scale_added_mass", "scale_damping", "scale_lift", "scale_thrust",
+        "navigation_seed", "start_speed", "start_depth_offset", "start_heading_deg", "homing_distance",
+        "homing_bearing_deg", "homing_heading_deg", "stop_time")),
+}
 
 
 def _docking_campaign_config(s):
@@ -571,5 +585,6 @@ CAMPAIGN_SYSTEMS = {
                "errors": lambda r: bool(r.get("error"))},
         success="first_attempt_captured",
         statistics=("nose_miss", "hull_angle", "closing_speed", "capture_time", "wall_time_s"),
-        heatmaps=(("current_speed", "heave_amplitude"), ("current_direction_deg", "current_speed"))),
+        heatmaps=(("current_speed", "heave_amplitude"), ("current_direction_deg", "current_speed")),
+        inputs=DOCKING_CAMPAIGN_INPUTS),
 }
