@@ -1,236 +1,259 @@
-# campaign.py - Monte Carlo campaigns of SSP systems through the master, on a process pool or Dask
+# campaign.py - Monte Carlo campaigns of SSP systems through the master, on Dask, kept row by row
 """Sampled runs of built SSP systems, each reproducible from (spec, seed, index).
 
-A campaign spec (TOML) names a *campaign system* (a key of
-:data:`auvdock.scenarios.CAMPAIGN_SYSTEMS`, which turns one sample into an
-SSP, parameter overrides and a stop time, and one result into a row) and the
-distributions of its inputs::
+The spec (TOML, :mod:`auvdock.campaign_spec`) names a *campaign system* (a key of
+:data:`auvdock.scenarios.CAMPAIGN_SYSTEMS`, which turns one sample into an SSP,
+parameter overrides and a stop time, and one result into a row) and the
+distributions of its inputs.
 
-    [campaign]
-    name = "paper"
-    system = "docking"
-    runs = 100
-    seed = 1
+Runs go to Dask distributed: a LocalCluster of worker processes (the default), or an
+existing scheduler (``scheduler=ADDRESS``; its workers need auvdock installed and the
+campaign folder on a shared path).  Both run the same function on the same tasks, so
+they give identical rows.  What a campaign folder holds, and why it survives a crash:
 
-    [inputs]
-    heave_phase_deg = {uniform = [-180, 180]}
-    current_speed = {choice = [0.1, 0.2]}
-    current_down = {ref = "current_speed", factor = -1.0}
-    start_speed = {normal = [2.0, 0.1], clip = [1.5, 2.5]}
-    heave_amplitude = 0.25
+``campaign.json``
+    Written first: the spec's canonical form and its SHA-256, the run count and seed,
+    and each built system's path and content digest.  ``resume`` refuses a spec or a
+    system that differs.
+``runs.jsonl``
+    One row per finished run, appended, flushed and fsynced as it arrives: a kill -9
+    of the main process loses only the runs in flight.
+``runs.parquet``, ``summary.json``, ``failures.csv``, ``envelope.png``
+    The table, the rates, the failures and the figure, each written to a temporary
+    file and renamed into place, at the end (and after an interrupt, without the
+    figure).  ``summary.json`` says whether the campaign is complete, with the counts
+    requested, done and errored.
 
-    [overrides]                 # optional: "instance.variable" = number or true/false, in every run
-    "controller.u_dock" = 2.0
-
-Distributions: ``uniform = [low, high]``, ``normal = [mean, std]`` (optionally
-``clip = [low, high]``), ``choice = [a, b, ...]``, a constant (number or
-string), or ``ref`` to
-an input drawn earlier times ``factor`` (default 1).  Run ``index`` draws its
-inputs in the spec's order from ``numpy.random.default_rng([seed, index])``,
-so any run can be redrawn alone.
-
-Runners: a local process pool (default), or Dask distributed, on a
-LocalCluster (``dask=True``) or an existing scheduler (``scheduler=ADDRESS``;
-its workers need auvdock installed and the campaign folder on a shared path).
-Both run the same function on the same tasks, so they give identical rows.
+A worker that dies (killed, out of memory) has its run retried once on another
+worker; a second death records the run as an error row and the campaign goes on.
+An interrupt (SIGINT) kills the local workers at once, drops the pending runs and
+keeps the rows done.  Tasks are made lazily, a few per worker ahead.
 """
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+import atexit
+from contextlib import contextmanager
+import hashlib
+from itertools import product
 import json
+import logging
 import math
-import multiprocessing
 import os
 from pathlib import Path
 import platform
+import re
+import shutil
+import signal
 import sys
+import tempfile
 import time
-import tomllib
+import uuid
+import zipfile
 
 import numpy as np
 
-__all__ = ["CampaignSpec", "load_spec", "with_overrides", "draw", "run_campaign", "run_task", "wilson_interval",
-           "summarise", "read_runs", "rerun"]
+from .campaign_spec import (CONTROLLERS, NAVIGATION_MODES, CampaignSpec, canonical_form, check_runs,
+                            check_seed, draw, load_spec, parse_spec, spec_differences, spec_digest,
+                            with_controller,
+                            with_navigation, with_overrides)
+from .exceptions import InputError
+from .safe_io import (RowLog, atomic_output, atomic_write_text, read_row_log, redirected_tempdir,
+                      remove_partials)
+
+__all__ = ["CampaignSpec", "load_spec", "with_navigation", "with_controller", "with_overrides", "draw",
+           "run_campaign", "run_indices", "run_task", "wilson_interval", "summarise", "read_runs", "rerun",
+           "stored_ssps", "compare_campaigns", "campaign_variables", "system_digest", "read_manifest",
+           "NoWorkersError", "NAVIGATION_MODES", "CONTROLLERS", "MANIFEST", "ROW_LOG", "OUTPUTS"]
+
+MANIFEST = "campaign.json"
+ROW_LOG = "runs.jsonl"
+SPEC_COPY = "spec.toml"
+LOCK = ".lock"                # held by the process running the campaign
+OUTPUTS = ("runs.parquet", "summary.json", "failures.csv", "envelope.png")
+SCRATCH = ".scratch"          # the workers' extracted SSPs and FMUs, removed when the campaign ends
+WORKER_DIED = "WorkerDied"    # the error of a run whose worker died on each of its two attempts
 
 
-@dataclass
-class CampaignSpec:
-    """A parsed campaign spec: the system, the run count and seed, the input distributions."""
-
-    name: str
-    system: str
-    runs: int
-    seed: int
-    inputs: dict        # name -> distribution table or constant, in the spec's order
-    text: str           # the TOML as written, kept beside the results
-    overrides: dict = None   # "instance.variable" -> value, applied to every run
+class NoWorkersError(RuntimeError):
+    """The Dask scheduler has had no workers for longer than the campaign waits."""
 
 
-def _check_distribution(name, d, earlier):
-    if isinstance(d, (int, float, str)) and not isinstance(d, bool):
-        return
-    if not isinstance(d, dict):
-        raise ValueError(f"input {name!r}: expected a number or a table, got {d!r}")
-    kinds = [k for k in ("uniform", "normal", "choice", "ref") if k in d]
-    if len(kinds) != 1:
-        raise ValueError(f"input {name!r}: give exactly one of uniform, normal, choice, ref")
-    k = kinds[0]
-    if k in ("uniform", "normal") and not (isinstance(d[k], list) and len(d[k]) == 2):
-        raise ValueError(f"input {name!r}: {k} takes [two numbers]")
-    if k == "uniform" and not d[k][0] <= d[k][1]:
-        raise ValueError(f"input {name!r}: uniform needs low <= high")
-    if k == "normal" and not d[k][1] >= 0:
-        raise ValueError(f"input {name!r}: normal needs std >= 0")
-    if k == "choice" and not (isinstance(d[k], list) and d[k]):
-        raise ValueError(f"input {name!r}: choice takes a non-empty list")
-    if k == "ref" and d[k] not in earlier:
-        raise ValueError(f"input {name!r}: ref {d[k]!r} must name an input listed before it")
+# ---------------------------------------------------------------------------- identity of a campaign
+_BUILD_STAMPS = re.compile(rb'\s(?:guid|generationDateAndTime)="[^"]*"')
 
 
-def load_spec(path):
-    """Read and check a campaign spec (TOML).  ValueError names what is wrong."""
-    text = Path(path).read_text()
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: {exc}") from None
-    camp, inputs, overrides = doc.get("campaign", {}), doc.get("inputs", {}), doc.get("overrides", {})
-    for key, value in overrides.items():
-        if "." not in key or not isinstance(value, (int, float)):
-            raise ValueError(f"{path}: override {key!r} = {value!r}: expected "
-                             f"\"instance.variable\" = a number or true/false")
-    for key in ("system",):
-        if key not in camp:
-            raise ValueError(f"{path}: [campaign] needs {key!r}")
-    for i, (name, d) in enumerate(inputs.items()):
-        _check_distribution(name, d, list(inputs)[:i])
-    return CampaignSpec(name=camp.get("name", Path(path).stem), system=camp["system"],
-                        runs=int(camp.get("runs", 100)), seed=int(camp.get("seed", 0)),
-                        inputs=dict(inputs), text=text, overrides=dict(overrides))
+def _digest_archive(z, h):
+    for name in sorted(z.namelist()):
+        data = z.read(name)
+        if name.lower().endswith(".fmu"):
+            import io
+            with zipfile.ZipFile(io.BytesIO(data)) as inner:
+                sub = hashlib.sha256()
+                _digest_archive(inner, sub)
+                data = sub.digest()
+        elif name.endswith("modelDescription.xml"):
+            data = _BUILD_STAMPS.sub(b"", data)
+        h.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
 
 
-NAVIGATION_MODES = ("perfect", "sensors")
-CONTROLLERS = ("smc", "pid")
+def system_digest(path):
+    """SHA-256 of what a built SSP archive holds, the build's stamps left out.
+
+    Each member (an FMU's members in turn) is hashed by name and content; the GUID and
+    generation time pythonfmu writes into each modelDescription.xml are not content, so
+    the same code and parameters built twice give the same digest.
+    """
+    h = hashlib.sha256()
+    with zipfile.ZipFile(path) as z:
+        _digest_archive(z, h)
+    return h.hexdigest()
 
 
-def _amended_table(text, table, keys, lines):
-    """``text`` with the ``[table]`` lines of ``keys`` replaced by ``lines`` at the table's end (a key
-    given twice would not parse); the table is appended if the text has none."""
-    old = text.splitlines()
-    start = next((i for i, line in enumerate(old) if line.strip() == f"[{table}]"), None)
-    if start is None:
-        old += ["", f"[{table}]"]
-        start = len(old) - 1
-    end = next((i for i in range(start + 1, len(old)) if old[i].lstrip().startswith("[")), len(old))
-    body = [line for line in old[start + 1:end] if line.split("=")[0].strip().strip('"') not in keys]
-    return "\n".join(old[:start + 1] + body + lines + old[end:]) + "\n"
+def _word_values(spec, words):
+    """The values a word input can take in ``spec``: its constant or its choices (None if absent)."""
+    d = spec.inputs.get(words)
+    if d is None:
+        return [None]
+    return list(d["choice"]) if isinstance(d, dict) else [d]
 
 
-def _with_inputs(spec, added, lines):
-    """The spec with ``added`` inputs at the end of ``[inputs]`` (so that every other input
-    draws as before), its text amended with ``lines`` so that ``campaign rerun`` repeats it."""
-    inputs = {k: v for k, v in spec.inputs.items() if k not in added}
-    inputs.update(added)
-    return replace(spec, inputs=inputs, text=_amended_table(spec.text, "inputs", added, lines))
+def reachable_ssps(spec):
+    """Names of the built SSPs the spec's runs can use.
+
+    Each combination of the values its word inputs can take (a start, a navigation, a
+    controller) is configured on the draw of run 0; the SSP it picks is one the runs use.
+    """
+    from .scenarios import CAMPAIGN_SYSTEMS
+    key = spec_digest(spec)
+    if key in _REACHABLE:              # configuring a run solves a trim: once per spec is enough
+        return list(_REACHABLE[key])
+    csys = CAMPAIGN_SYSTEMS[spec.system]
+    words = [name for name, kind in csys.inputs.items() if kind is not None]
+    base = draw(spec.inputs, spec.seed, 0)
+    names = set()
+    for combo in product(*(_word_values(spec, w) for w in words)):
+        sample = {k: v for k, v in base.items() if k not in words}
+        sample.update({w: v for w, v in zip(words, combo) if v is not None})
+        try:
+            names.add(csys.configure(sample).ssp)
+        except (ValueError, ArithmeticError) as exc:
+            raise InputError(f"spec {spec.name!r}: run 0 cannot be configured ({exc})") from None
+    _REACHABLE[key] = sorted(names)
+    return sorted(names)
 
 
-def with_navigation(spec, mode):
-    """The spec with every run flown on ``mode`` navigation: ``perfect`` (the truth fed to the
-    controller) or ``sensors`` (the Navigation FMU, its noise seeded per run by the added
-    input ``navigation_seed``)."""
-    if mode not in NAVIGATION_MODES:
-        raise ValueError(f"navigation must be one of {NAVIGATION_MODES}, not {mode!r}")
-    added = {"navigation": mode}
-    lines = [f'navigation = "{mode}"                       # auvdock campaign --navigation']
-    if "navigation_seed" not in spec.inputs:
-        added["navigation_seed"] = {"uniform": [0.0, 2147483647.0]}
-        lines.append("navigation_seed = {uniform = [0.0, 2147483647.0]}   # the sensors' noise, per run")
-    return _with_inputs(spec, added, lines)
+_REACHABLE = {}
 
 
-def with_controller(spec, controller):
-    """The spec with every run flown by ``controller``: ``smc`` or ``pid`` (the baseline)."""
-    if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {CONTROLLERS}, not {controller!r}")
-    return _with_inputs(spec, {"controller": controller},
-                        [f'controller = "{controller}"                       # auvdock campaign --controller'])
+def campaign_variables(spec, ssps):
+    """{SSP name: its components' variables} of every SSP the spec's runs can use.
 
-
-def with_overrides(spec, overrides):
-    """The spec with ``overrides`` ("instance.variable" -> value) applied to every run, on top of
-    its own ``[overrides]``; its text amended so that ``campaign rerun`` repeats them."""
-    if not overrides:
-        return spec
-    lines = [f'"{k}" = {str(v).lower() if isinstance(v, bool) else v}      # auvdock campaign --set'
-             for k, v in overrides.items()]
-    return replace(spec, overrides={**(spec.overrides or {}), **overrides},
-                   text=_amended_table(spec.text, "overrides", overrides, lines))
-
-
-def draw(inputs, seed, index):
-    """The inputs of run ``index``: one draw per input, in order, from rng([seed, index])."""
-    rng = np.random.default_rng([int(seed), int(index)])
+    Raises InputError if one of them is not in ``ssps`` or is not a readable SSP.
+    """
+    from .overrides import system_variables
     out = {}
-    for name, d in inputs.items():
-        if not isinstance(d, dict):
-            out[name] = d if isinstance(d, str) else float(d)
-        elif "uniform" in d:
-            out[name] = float(rng.uniform(*d["uniform"]))
-        elif "normal" in d:
-            x = float(rng.normal(*d["normal"]))
-            out[name] = float(np.clip(x, *d["clip"])) if "clip" in d else x
-        elif "choice" in d:
-            c = d["choice"][int(rng.integers(len(d["choice"])))]
-            out[name] = c if isinstance(c, str) else float(c)
-        else:
-            out[name] = out[d["ref"]] * float(d.get("factor", 1.0))
+    for name in reachable_ssps(spec):
+        if name not in ssps:
+            raise InputError(f"spec {spec.name!r}: its runs need the built system {name!r}, which was not given")
+        out[name] = system_variables(ssps[name])
     return out
 
 
+def _checked_overrides(spec, ssps):
+    from .overrides import resolve_overrides
+    if not spec.overrides:
+        return {}
+    return resolve_overrides(spec.overrides, campaign_variables(spec, ssps))
+
+
+def read_manifest(folder):
+    """The ``campaign.json`` of a campaign folder; InputError if it is not one."""
+    path = Path(folder) / MANIFEST
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{folder}: not a campaign folder (no {MANIFEST})") from None
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"{path}: unreadable ({exc})") from None
+
+
+def _check_resumable(manifest, identity, folder):
+    if manifest.get("spec_sha256") != identity["spec_sha256"]:
+        diff = spec_differences(manifest["spec"], identity["spec"]) or ["its canonical form"]
+        raise InputError(f"{folder}: cannot resume: the spec differs from the campaign's ({'; '.join(diff)})")
+    for key in ("runs", "seed"):
+        if manifest.get(key) != identity[key]:
+            raise InputError(f"{folder}: cannot resume: {key} {identity[key]} differs from the campaign's "
+                             f"{manifest.get(key)}")
+    old, new = manifest.get("systems", {}), identity["systems"]
+    for name in sorted(set(old) | set(new)):
+        if old.get(name) != new.get(name):
+            why = ("is not given now" if name not in new else "was not in the campaign" if name not in old
+                   else f"has digest {new[name][:12]}, the campaign's {old[name][:12]}")
+            raise InputError(f"{folder}: cannot resume: the built system {name!r} differs ({why})")
+
+
+def _claim(out_dir, force):
+    """Make ``out_dir`` ready for a new campaign: refuse one that holds results unless ``force``,
+    then remove the old campaign's files (never anything else)."""
+    ours = [out_dir / n for n in (MANIFEST, ROW_LOG, SPEC_COPY, *OUTPUTS)]
+    found = [p.name for p in ours if p.exists()]
+    if found and not force:
+        raise InputError(f"{out_dir}: holds a campaign ({', '.join(found)}); resume it with --resume or "
+                         f"replace it with --force")
+    for p in ours:
+        p.unlink(missing_ok=True)
+
+
 # ---------------------------------------------------------------------------- one run
-_SSP_CACHE = {}
+_WORKER = {}     # per worker process: its folder under the campaign's scratch, and the SSPs read there
 
 
-def _worker_setup():
-    # pythonfmu 0.7's exit-time destructor can abort a process that loaded our
-    # FMUs (see auvdock.cli.console): a worker leaves without it
-    if not getattr(_worker_setup, "done", False):
-        import atexit
-        atexit.register(os._exit, 0)
-        _worker_setup.done = True
+def _worker_systems(scratch):
+    """The systems this worker process has read, kept under ``scratch`` for its later runs."""
+    folder = Path(scratch) / f"worker-{os.getpid()}"
+    if _WORKER.get("folder") != folder:
+        _WORKER.clear()
+        _WORKER.update(folder=folder, systems={})
+        folder.mkdir(parents=True, exist_ok=True)
+        atexit.register(shutil.rmtree, folder, True)
+    return _WORKER
 
 
 def run_task(task):
     """Run one campaign task; always returns a row (an exception becomes its ``error``).
 
-    ``task`` = dict(system, inputs, seed, index, ssps, overrides={}, output=None, figures_dir=None).
+    ``task`` = dict(system, inputs, seed, index, ssps, scratch, overrides={}, output=None,
+    figures_dir=None).  The SSPs are extracted into ``scratch`` (a folder the campaign
+    removes), once per worker process, and every temporary folder of the run goes there.
     """
-    _worker_setup()
     from .exceptions import CosimError
     from .master import SimulationSettings, simulate
     from .scenarios import CAMPAIGN_SYSTEMS
-    from .ssp import read_ssp
+    from .ssp import read_ssp, unpack_ssp
     start = time.perf_counter()
     sample = draw(task["inputs"], task["seed"], task["index"])
     row = {"index": task["index"], "seed": task["seed"], **sample}
     try:
-        csys = CAMPAIGN_SYSTEMS[task["system"]]
-        cfg = csys.configure(sample)
-        ssp = task["ssps"][cfg.ssp]
-        if ssp not in _SSP_CACHE:
-            _SSP_CACHE[ssp] = read_ssp(ssp)
-        settings = SimulationSettings(stop_time=cfg.stop_time,
-                                      parameters={**cfg.overrides, **task.get("overrides", {})},
-                                      stop_when=cfg.stop_when, stop_delay=cfg.stop_delay,
-                                      output=task.get("output"))
-        try:
-            res = simulate(_SSP_CACHE[ssp], settings)
-        except CosimError as exc:       # judged on what was recorded, and the error kept
-            row["error"] = str(exc)
-            res = exc.results
-        if res is not None and len(res) > 1:
-            row.update(csys.evaluate(res))
-            if task.get("figures_dir"):
-                row["figures"] = [str(p) for p in csys.figures(res, task["figures_dir"])]
+        worker = _worker_systems(task["scratch"])
+        with redirected_tempdir(worker["folder"] / "tmp"):
+            csys = CAMPAIGN_SYSTEMS[task["system"]]
+            cfg = csys.configure(sample)
+            ssp = task["ssps"][cfg.ssp]
+            if ssp not in worker["systems"]:
+                into = worker["folder"] / f"ssp-{len(worker['systems'])}"
+                worker["systems"][ssp] = read_ssp(unpack_ssp(ssp, into=into))
+            settings = SimulationSettings(stop_time=cfg.stop_time,
+                                          parameters={**cfg.overrides, **task.get("overrides", {})},
+                                          stop_when=cfg.stop_when, stop_delay=cfg.stop_delay,
+                                          output=task.get("output"))
+            try:
+                res = simulate(worker["systems"][ssp], settings)
+            except CosimError as exc:       # judged on what was recorded, and the error kept
+                row["error"] = str(exc)
+                res = exc.results
+            if res is not None and len(res) > 1:
+                row.update(csys.evaluate(res))
+                if task.get("figures_dir"):
+                    row["figures"] = [str(p) for p in csys.figures(res, task["figures_dir"])]
     except Exception as exc:  # noqa: BLE001 - one run's failure must not end the campaign
         row["error"] = f"{type(exc).__name__}: {exc}"
     row.setdefault("error", "")
@@ -238,19 +261,124 @@ def run_task(task):
     return row
 
 
-# ---------------------------------------------------------------------------- runners
-def _tasks(spec, ssps, indices, seed, overrides=None):
-    return [dict(system=spec.system, inputs=spec.inputs, seed=seed, index=int(i), ssps=ssps,
-                 overrides={**(spec.overrides or {}), **(overrides or {})}) for i in indices]
+def _worker_died_row(task, why):
+    row = {"index": task["index"], "seed": task["seed"], **draw(task["inputs"], task["seed"], task["index"])}
+    row.update(error=f"{WORKER_DIED}: {why}", wall_time_s=math.nan)
+    return row
+
+
+def _died(row):
+    return str(row.get("error", "")).startswith(WORKER_DIED)
+
+
+# ---------------------------------------------------------------------------- the runner
+def _one_blas_thread():
+    # one BLAS thread per worker process: the workers are the parallelism,
+    # OpenBLAS threads make SLSQP's small QPs slow, and the thread count
+    # changes the last bits of BLAS sums: every run must see the same
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+
+
+def _kill_local_workers(cluster):
+    """SIGKILL the worker processes of a LocalCluster (their nannies told not to restart them):
+    a run in the middle of a step cannot be asked to stop, and its row is not wanted."""
+    for nanny in list(cluster.workers.values()):
+        nanny.auto_restart = False
+        proc = getattr(getattr(nanny, "process", None), "process", None)
+        pid = getattr(proc, "pid", None)
+        if pid:
+            try:
+                os.kill(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+
+
+def _row_of(future, task):
+    from distributed import KilledWorker
+    try:
+        return future.result()
+    except KilledWorker:
+        return _worker_died_row(task, "the worker running it died, and again on the retry")
+    except Exception as exc:  # noqa: BLE001 - a task that could not run is one errored row
+        return _worker_died_row(task, f"{type(exc).__name__}: {exc}")
+
+
+def _run_on_dask(tasks, workers, on_row, scheduler=None, no_worker_timeout=60.0):
+    """Run the ``tasks`` (an iterator, drawn a few per worker ahead) and call ``on_row`` with each
+    row as its run finishes.
+
+    A LocalCluster of ``workers`` processes, or the scheduler at ``scheduler``.  A task whose
+    worker dies is retried once (the scheduler's ``allowed-failures``; a scheduler of your own
+    takes its own setting).  With no worker for ``no_worker_timeout`` seconds,
+    :class:`NoWorkersError`.  On any exception (an interrupt) the local workers are killed and
+    the pending tasks cancelled before it propagates.
+    """
+    import dask
+    from distributed import Client, LocalCluster, wait
+    cluster = None
+    # one task sent to a worker per thread (the rest wait at the scheduler): a worker that dies
+    # takes only the run it was flying with it
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1,
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        if scheduler:
+            client = Client(scheduler, timeout="30s")
+        else:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.CRITICAL)
+            client = Client(cluster)
+    pending = {}
+    try:
+        window = 2 * max(workers, sum(client.nthreads().values()))
+
+        def top_up():
+            while len(pending) < window:
+                task = next(tasks, None)
+                if task is None:
+                    return
+                key = f"run-{task['index']}-{uuid.uuid4().hex[:12]}"
+                pending[client.submit(run_task, task, key=key, pure=False)] = task
+
+        top_up()
+        seen = time.monotonic()
+        while pending:
+            try:
+                done = wait(list(pending), timeout=1.0, return_when="FIRST_COMPLETED").done
+            except TimeoutError:
+                done = ()
+            for f in done:
+                on_row(_row_of(f, pending.pop(f)))
+            if done or client.nthreads():
+                seen = time.monotonic()
+            elif time.monotonic() - seen > no_worker_timeout:
+                where = scheduler or "the LocalCluster"
+                raise NoWorkersError(f"no Dask workers at {where} for {no_worker_timeout:g} s; "
+                                     f"{len(pending)} runs were waiting")
+            top_up()
+    except BaseException:
+        if cluster is not None:
+            _kill_local_workers(cluster)
+        try:
+            client.cancel(list(pending), force=True)
+        except Exception:  # noqa: BLE001 - the scheduler may be gone; nothing left to cancel
+            pass
+        raise
+    finally:
+        for closing in (client, cluster):
+            if closing is not None:
+                try:
+                    closing.close(timeout=5)
+                except Exception:  # noqa: BLE001 - a cluster that will not close in time is left to die
+                    pass
 
 
 class _Progress:
     """One status line on stderr: runs done, capture rate so far, ETA."""
 
-    def __init__(self, total, key, stream=sys.stderr):
+    def __init__(self, total, key, done=0, good=0, stream=sys.stderr):
         self.total, self.key, self.stream = total, key, stream
-        self.done = self.good = 0
-        self.start = time.monotonic()
+        self.done, self.good = done, good
+        self.first, self.start = done, time.monotonic()
 
     def __call__(self, row):
         self.done += 1
@@ -260,7 +388,7 @@ class _Progress:
         if not tty and self.done != self.total and self.done % max(1, self.total // 10):
             return
         el = time.monotonic() - self.start
-        eta = el / self.done * (self.total - self.done)
+        eta = el / (self.done - self.first) * (self.total - self.done)
         bar = "#" * int(30 * self.done / self.total)
         cr = "\r" if tty else ""
         self.stream.write(f"{cr}[{bar:<30}] {self.done}/{self.total} runs, {self.key} "
@@ -270,39 +398,17 @@ class _Progress:
         self.stream.flush()
 
 
-def _one_blas_thread():
-    # one BLAS thread per worker process: the workers are the parallelism,
-    # OpenBLAS threads make SLSQP's small QPs slow, and the thread count
-    # changes the last bits of BLAS sums: every run must see the same
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+def _tasks(spec, ssps, indices, seed, scratch, overrides=None, **extra):
+    """One task per index, made as the runner asks for it."""
+    for i in indices:
+        yield dict(system=spec.system, inputs=spec.inputs, seed=seed, index=int(i), ssps=ssps,
+                   scratch=str(scratch), overrides=overrides or {}, **extra)
 
 
-def _run_local(tasks, workers, on_row):
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(run_task, t) for t in tasks]
-        for f in as_completed(futures):
-            on_row(f.result())
-
-
-def _run_dask(tasks, workers, on_row, scheduler=None):
-    from distributed import Client, LocalCluster, as_completed as dask_completed
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    try:
-        futures = client.map(run_task, tasks, pure=False)
-        for f in dask_completed(futures):
-            on_row(f.result())
-    finally:
-        client.close()
-        if cluster:
-            cluster.close()
+def _checked_workers(workers):
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers: {workers!r} is not an integer >= 1")
+    return workers
 
 
 def run_indices(spec, ssps, indices, seed=None, overrides=None, workers=2):
@@ -320,67 +426,128 @@ def run_indices(spec, ssps, indices, seed=None, overrides=None, workers=2):
     overrides : dict, optional
         ``instance.variable`` -> value, on top of the spec's ``[overrides]``.
     workers : int
-        Processes of the local pool.
+        Worker processes of the LocalCluster.
     """
-    seed = spec.seed if seed is None else int(seed)
+    seed = spec.seed if seed is None else check_seed("seed", seed)
+    spec = with_overrides(spec, overrides or {})
+    ssps = {k: str(Path(v).resolve()) for k, v in ssps.items()}
+    typed = _checked_overrides(spec, ssps)
     _one_blas_thread()     # as run_campaign: the same flights bit for bit
     rows = []
-    _run_local(_tasks(spec, {k: str(v) for k, v in ssps.items()}, indices, seed, overrides),
-               workers, rows.append)
+    with tempfile.TemporaryDirectory(prefix="auvdock_runs_") as scratch:
+        scratch = Path(scratch).resolve()
+        _run_on_dask(_tasks(spec, ssps, indices, seed, scratch, typed), _checked_workers(workers), rows.append)
     return sorted(rows, key=lambda r: r["index"])
 
 
-def run_campaign(spec, out_dir, ssps, runs=None, workers=2, dask=False, scheduler=None, seed=None,
-                 progress=True):
-    """Run a campaign; write runs.parquet, summary.json, failures.csv, envelope.png into ``out_dir``.
+def run_campaign(spec, out_dir, ssps, runs=None, workers=2, dask=True, scheduler=None, seed=None,
+                 progress=True, resume=False, force=False, no_worker_timeout=60.0):
+    """Run a campaign into ``out_dir``, or finish one there; returns the rows in index order.
 
     Parameters
     ----------
     spec : CampaignSpec
+    out_dir : path-like
     ssps : dict
         SSP name -> path of the built archives the campaign system uses.
     runs, seed : int, optional
-        Override the spec's.
+        Override the spec's (1 to 10**6 runs, seed >= 0).
     workers : int
-        Processes (local pool or LocalCluster workers).
-    dask, scheduler
-        Run on a Dask LocalCluster, or on the scheduler at this address.
+        Worker processes of the LocalCluster (>= 1).
+    dask : bool
+        Kept for callers of the time of a process-pool default: every campaign runs on Dask.
+    scheduler : str, optional
+        Run on the Dask scheduler at this address instead of a LocalCluster.
+    resume : bool
+        Finish the campaign in ``out_dir`` from the rows it has: refused (InputError naming
+        what differs) unless the spec, the run count, the seed and the built systems are
+        the campaign's.  Runs whose worker died are run again.
+    force : bool
+        Replace a campaign already in ``out_dir`` (refused otherwise).
+    no_worker_timeout : float
+        Seconds without any Dask worker before :class:`NoWorkersError` [s].
 
-    Returns
-    -------
-    list of dict
-        The rows, in index order.
+    Raises
+    ------
+    InputError
+        Before anything is written: bad counts, an override that does not resolve in the
+        built systems, a folder holding a campaign (without ``resume`` or ``force``), a
+        resume that does not match.
+    KeyboardInterrupt, NoWorkersError
+        After the rows done are written, with ``summary.json`` saying incomplete.
     """
     from .scenarios import CAMPAIGN_SYSTEMS
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    runs = spec.runs if runs is None else int(runs)
-    seed = spec.seed if seed is None else int(seed)
-    _one_blas_thread()
-    (out_dir / "spec.toml").write_text(spec.text)
-    meta = {"name": spec.name, "system": spec.system, "runs": runs, "seed": seed,
-            "ssps": {k: str(Path(v).resolve()) for k, v in ssps.items()},
-            "runner": "dask-scheduler" if scheduler else ("dask-local" if dask else "process-pool"),
-            "workers": workers, "machine": _machine()}
-    tasks = _tasks(spec, meta["ssps"], range(runs), seed)
-    rows = []
-    bar = _Progress(runs, CAMPAIGN_SYSTEMS[spec.system].success) if progress else None
-
-    def on_row(row):
-        rows.append(row)
-        if bar:
-            bar(row)
-    start = time.perf_counter()
-    try:
-        if dask or scheduler:
-            _run_dask(tasks, workers, on_row, scheduler)
-        else:
-            _run_local(tasks, workers, on_row)
-    finally:                   # whatever finished is written, also after an interrupt
-        meta["wall_time_s"] = time.perf_counter() - start
-        rows.sort(key=lambda r: r["index"])
-        _write_outputs(rows, out_dir, meta, CAMPAIGN_SYSTEMS[spec.system])
+    csys = CAMPAIGN_SYSTEMS[spec.system]
+    manifest = read_manifest(out_dir) if resume else {}
+    runs = manifest.get("runs", spec.runs) if runs is None else check_runs("runs", runs)
+    seed = manifest.get("seed", spec.seed) if seed is None else check_seed("seed", seed)
+    workers = _checked_workers(workers)
+    ssps = {k: str(Path(v).resolve()) for k, v in ssps.items()}
+    overrides = _checked_overrides(spec, ssps)
+    identity = {"spec": canonical_form(spec), "spec_sha256": spec_digest(spec), "runs": runs, "seed": seed,
+                "systems": {name: system_digest(ssps[name]) for name in reachable_ssps(spec)}}
+    if resume:
+        _check_resumable(manifest, identity, out_dir)
+    else:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    with _locked(out_dir):
+        if not resume:
+            _claim(out_dir, force)
+        remove_partials(out_dir)
+        shutil.rmtree(out_dir / SCRATCH, ignore_errors=True)
+        meta = {"name": spec.name, "system": spec.system, "seed": seed, "ssps": ssps,
+                "runner": "dask-scheduler" if scheduler else "dask-local", "workers": workers,
+                "machine": _machine()}
+        if not resume:
+            atomic_write_text(out_dir / SPEC_COPY, spec.text)
+            atomic_write_text(out_dir / MANIFEST, json.dumps({**identity, **meta}, indent=2))
+        done = {i: r for i, r in read_row_log(out_dir / ROW_LOG).items() if not _died(r)}
+        _one_blas_thread()
+        todo = (i for i in range(runs) if i not in done)
+        tasks = _tasks(spec, ssps, todo, seed, (out_dir / SCRATCH).resolve(), overrides)
+        bar = (_Progress(runs, csys.success, len(done), sum(bool(r.get(csys.success)) for r in done.values()))
+               if progress else None)
+        start, stopped = time.perf_counter(), False
+        try:
+            with RowLog(out_dir / ROW_LOG) as log:
+                def on_row(row):
+                    log.append(row)
+                    if bar:
+                        bar(row)
+                if len(done) < runs:
+                    _run_on_dask(tasks, workers, on_row, scheduler, no_worker_timeout)
+        except BaseException:
+            stopped = True
+            raise
+        finally:                   # whatever finished is written, also after an interrupt
+            shutil.rmtree(out_dir / SCRATCH, ignore_errors=True)
+            rows = sorted((r for r in read_row_log(out_dir / ROW_LOG).values() if r["index"] < runs),
+                          key=lambda r: r["index"])
+            meta["wall_time_s"] = _previous_wall_time(out_dir) + time.perf_counter() - start
+            _write_outputs(rows, out_dir, meta, csys, requested=runs, figure=not stopped)
     return rows
+
+
+def _previous_wall_time(out_dir):
+    try:
+        return float(json.loads((out_dir / "summary.json").read_text()).get("wall_time_s", 0.0))
+    except (OSError, ValueError, AttributeError):
+        return 0.0
+
+
+@contextmanager
+def _locked(out_dir):
+    """An exclusive lock on the campaign folder while the block runs (the kernel drops it when the
+    process dies, however it dies); InputError if another process holds it."""
+    import fcntl
+    with open(out_dir / LOCK, "a") as f:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise InputError(f"{out_dir}: a campaign is running in it (another process holds "
+                             f"{LOCK})") from None
+        yield
 
 
 def _machine():
@@ -400,10 +567,18 @@ def wilson_interval(k, n, z=1.959963984540054):
     return (max(0.0, mid - half), min(1.0, mid + half))
 
 
-def summarise(rows, csys, meta=None):
-    """Rates with Wilson 95 % intervals and the medians of the row figures."""
+def summarise(rows, csys, meta=None, requested=None):
+    """Rates with Wilson 95 % intervals and the medians of the row figures.
+
+    ``runs`` is the number of rows; with ``requested`` (the runs asked for), ``complete``
+    says whether each has its row, and ``counts`` gives requested, done and errored.
+    """
     n = len(rows)
-    out = {"runs": n, **(meta or {})}
+    out = {**(meta or {}), "runs": n}
+    if requested is not None:
+        errored = sum(bool(r.get("error")) for r in rows)
+        out["complete"] = n == requested and {r["index"] for r in rows} == set(range(requested))
+        out["counts"] = {"requested": requested, "done": n, "errored": errored}
     rates = {}
     for name, test in csys.rates.items():
         k = sum(bool(test(r)) for r in rows)
@@ -431,24 +606,26 @@ def _columns(rows):
     return cols
 
 
-def _write_outputs(rows, out_dir, meta, csys):
+def _write_outputs(rows, out_dir, meta, csys, requested=None, figure=True):
+    import csv
     import pyarrow as pa
     import pyarrow.parquet as pq
     cols = _columns(rows)
     flat = [{c: (json.dumps(r[c]) if isinstance(r.get(c), (list, dict)) else r.get(c)) for c in cols}
             for r in rows]
-    pq.write_table(pa.Table.from_pylist(flat), out_dir / "runs.parquet")
-    (out_dir / "summary.json").write_text(json.dumps(summarise(rows, csys, meta), indent=2))
-    import csv
-    with open(out_dir / "failures.csv", "w", newline="") as f:
+    with atomic_output(out_dir / "runs.parquet") as tmp:
+        pq.write_table(pa.Table.from_pylist(flat), tmp)
+    atomic_write_text(out_dir / "summary.json", json.dumps(summarise(rows, csys, meta, requested), indent=2))
+    with atomic_output(out_dir / "failures.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         for r in flat:
             if not csys.rates[csys.success](r) or r.get("error"):
                 w.writerow(r)
-    if rows:
+    if rows and figure:
         from .plots import plot_envelope
-        plot_envelope(rows, out_dir / "envelope.png", csys)
+        with atomic_output(out_dir / "envelope.png") as tmp:
+            plot_envelope(rows, tmp, csys)
 
 
 def compare_campaigns(dirs, out_dir):
@@ -478,10 +655,10 @@ def compare_campaigns(dirs, out_dir):
         lines.append(f"| median {stat.replace('_', ' ')} | "
                      + " | ".join(f"{summaries[n]['statistics'][stat]['median']:.4g}" for n in names) + " |")
     lines.append("| runs | " + " | ".join(str(summaries[n]["runs"]) for n in names) + " |")
-    md = out_dir / "comparison.md"
-    md.write_text("\n".join(lines) + "\n")
-    png = plot_envelope_comparison({n: read_runs(d) for n, d in dirs.items()}, out_dir / "comparison.png", csys)
-    return md, png
+    md = atomic_write_text(out_dir / "comparison.md", "\n".join(lines) + "\n")
+    with atomic_output(out_dir / "comparison.png") as tmp:
+        plot_envelope_comparison({n: read_runs(d) for n, d in dirs.items()}, tmp, csys)
+    return md, out_dir / "comparison.png"
 
 
 def read_runs(out_dir):
@@ -490,9 +667,23 @@ def read_runs(out_dir):
     return pq.read_table(Path(out_dir) / "runs.parquet").to_pylist()
 
 
+def _campaign_record(campaign_dir):
+    """What a campaign folder recorded of its runs: its manifest, or the summary.json of a
+    campaign from before manifests (the shipped ones)."""
+    campaign_dir = Path(campaign_dir)
+    for name in (MANIFEST, "summary.json"):
+        path = campaign_dir / name
+        if path.exists():
+            try:
+                return json.loads(path.read_text())
+            except (OSError, json.JSONDecodeError) as exc:
+                raise InputError(f"{path}: unreadable ({exc})") from None
+    raise InputError(f"{campaign_dir}: not a campaign folder (no {MANIFEST} or summary.json)")
+
+
 def stored_ssps(campaign_dir):
     """(system, {name: SSP path}) recorded by a campaign, with None for the paths if any is gone."""
-    return _stored_ssps(json.loads((Path(campaign_dir) / "summary.json").read_text()))
+    return _stored_ssps(_campaign_record(campaign_dir))
 
 
 def _stored_ssps(meta):
@@ -508,22 +699,24 @@ def rerun(campaign_dir, index, out_dir, ssps=None):
     ``ssps`` ({name: path}) replaces the SSPs the campaign recorded, for a campaign whose build is gone.
     """
     campaign_dir, out_dir = Path(campaign_dir), Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    meta = json.loads((campaign_dir / "summary.json").read_text())
+    meta = _campaign_record(campaign_dir)
     if ssps is None:
         ssps = _stored_ssps(meta)[1]
     if ssps is None:
         raise FileNotFoundError(f"{campaign_dir}: the SSPs this campaign recorded are gone; pass ssps")
-    spec = tomllib.loads((campaign_dir / "spec.toml").read_text())
+    spec = parse_spec((campaign_dir / SPEC_COPY).read_text(), str(campaign_dir / SPEC_COPY))
     stored = next((r for r in read_runs(campaign_dir) if r["index"] == int(index)), None)
-    task = dict(system=meta["system"], inputs=spec.get("inputs", {}), overrides=spec.get("overrides", {}),
-                seed=meta["seed"],
-                index=int(index), ssps={k: str(v) for k, v in ssps.items()}, output=out_dir / f"run_{int(index)}.csv",
-                figures_dir=out_dir)
+    ssps = {k: str(Path(v).resolve()) for k, v in ssps.items()}
+    out_dir.mkdir(parents=True, exist_ok=True)
     # in a fresh worker process like the campaign's, so the row is bit for bit the same
     _one_blas_thread()
     rows = []
-    _run_local([task], 1, rows.append)
+    with tempfile.TemporaryDirectory(prefix="auvdock_rerun_") as scratch:
+        scratch = Path(scratch).resolve()
+        tasks = _tasks(spec, ssps, [int(index)], meta["seed"], scratch,
+                       _checked_overrides(spec, ssps), output=str(out_dir / f"run_{int(index)}.csv"),
+                       figures_dir=str(out_dir))
+        _run_on_dask(tasks, 1, rows.append)
     row = rows[0]
-    (out_dir / "row.json").write_text(json.dumps(row, indent=2, default=str))
+    atomic_write_text(out_dir / "row.json", json.dumps(row, indent=2, default=str))
     return row, stored

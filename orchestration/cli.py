@@ -1,28 +1,86 @@
 # cli.py - the auvdock command line: argparse and dispatch to the library
-"""auvdock build | run | campaign | analyse | floor | identify | paths | validate."""
+"""auvdock build | run | campaign | analyse | floor | identify | paths | validate.
+
+Bad input exits 2 with one line naming it (no traceback) before anything is written; a
+command that writes results refuses an output folder that is not empty unless --force,
+and moves its files in only when it has succeeded.
+"""
 import argparse
 import json
+import math
 from pathlib import Path
 import shlex
+import shutil
+import signal
 import sys
 
-__all__ = ["main"]
+from .exceptions import InputError, unknown_name
+
+__all__ = ["main", "console"]
 
 
 def _progress(t, t_stop):
     print(f"  t = {t:7.1f} / {t_stop:.1f} s ({100 * t / t_stop:3.0f} %)", file=sys.stderr, flush=True)
 
 
-def _assignment(text):
-    name, sep, value = text.partition("=")
-    if not sep or "." not in name:
-        raise argparse.ArgumentTypeError(f"expected INSTANCE.VAR=VALUE, got {text!r}")
-    if value.strip().lower() in ("true", "false"):       # a Boolean parameter
-        return name, value.strip().lower() == "true"
+class _Parser(argparse.ArgumentParser):
+    """argparse, with its errors on one line (exit status 2)."""
+
+    def error(self, message):
+        self.exit(2, f"error: {self.prog}: {message}\n")
+
+
+def _number(text, kind, test, wanted):
     try:
-        return name, int(value) if value.strip().lstrip("-").isdigit() else float(value)
+        value = kind(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{value!r} is not a number, true or false") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not {wanted}") from None
+    if not (math.isfinite(value) and test(value)):
+        raise argparse.ArgumentTypeError(f"{text!r} is not {wanted}")
+    return value
+
+
+def _at_least_one(text):
+    return _number(text, int, lambda v: v >= 1, "an integer >= 1")
+
+
+def _not_negative_int(text):
+    return _number(text, int, lambda v: v >= 0, "an integer >= 0")
+
+
+def _positive(text):
+    return _number(text, float, lambda v: v > 0.0, "a finite number > 0")
+
+
+def _not_negative(text):
+    return _number(text, float, lambda v: v >= 0.0, "a finite number >= 0")
+
+
+def _finite(text):
+    return _number(text, float, lambda v: True, "a finite number")
+
+
+def _run_count(text):
+    from .campaign_spec import MAX_RUNS
+    return _number(text, int, lambda v: 1 <= v <= MAX_RUNS, f"an integer from 1 to {MAX_RUNS}")
+
+
+def _assignment(text):
+    """INSTANCE.VAR=VALUE, kept as text: its type is the variable's, known once the FMU is read."""
+    from .overrides import split_assignment
+    try:
+        return split_assignment(text)
+    except InputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _refuse_nonempty(out, force, option="--out"):
+    """Refuse an output folder that holds anything, unless ``force``."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{option} {out}: is a file, not a folder")
+    if not force and out.exists() and any(out.iterdir()):
+        raise InputError(f"{option} {out}: not empty; give --force to write over it")
 
 
 def _cmd_build(args):
@@ -32,67 +90,105 @@ def _cmd_build(args):
     return 0
 
 
-def _cmd_run(args):
-    from .exceptions import CosimError, SspError
-    from .scenarios import SCENARIOS, build_all
-    from .master import SimulationSettings, simulate
-    from .ssp import apply_overrides, read_ssp
+def _scenario(args):
+    from .scenarios import SCENARIOS
     name = args.scenario
     if args.controller == "pid" and not name.endswith("-pid"):
         if f"{name}-pid" not in SCENARIOS:
-            print(f"error: {name} has no PID variant", file=sys.stderr)
-            return 2
+            raise InputError(f"--controller pid: {name} has no PID variant")
         name = f"{name}-pid"
-    sc = SCENARIOS[name]
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    ssp = Path(args.ssp) if args.ssp else out / f"{sc.name}.ssp"
-    if not ssp.exists():
-        print(f"building {ssp} ...", file=sys.stderr)
-        build_all(out, fmus=sc.fmus, scenarios=[sc.name])
+    return SCENARIOS[name]
+
+
+def _run_overrides(sc, ssp, args):
+    """--set and --current as typed overrides, checked against the SSP's FMUs."""
+    from .overrides import resolve_overrides, system_variables
     overrides = dict(args.set)
     if args.current is not None:
         from .scenarios import DOCKING_SCENARIOS, docking_current
         if sc.name not in DOCKING_SCENARIOS:
-            print("error: --current applies to the docking scenarios", file=sys.stderr)
-            return 2
-        overrides.update(docking_current(args.current, sc.name))
-    settings = SimulationSettings(step_size=args.step, stop_time=args.stop_time,
-                                  coupling=args.coupling, output=out / f"{sc.name}.csv",
-                                  progress=_progress, parameters=overrides)
-    print(f"running {sc.name}: {sc.description}", file=sys.stderr)
+            raise InputError(f"--current {args.current:g}: applies to the docking scenarios, not {sc.name}")
+        try:
+            overrides.update(docking_current(args.current, sc.name))
+        except (ValueError, ArithmeticError):
+            raise InputError(f"--current {args.current:g}: no steady flight along the docking axis in that "
+                             f"current") from None
+    return resolve_overrides(overrides, {sc.name: system_variables(ssp)})
+
+
+def _cmd_run(args):
+    from .exceptions import CosimError
+    from .master import SimulationSettings, simulate, step_count
+    from .safe_io import Staging, redirected_tempdir
+    from .scenarios import build_all
+    from .ssp import apply_overrides, read_ssp, unpack_ssp
+    sc = _scenario(args)
+    out = Path(args.out)
+    _refuse_nonempty(out, args.force)
+    if args.ssp and not Path(args.ssp).is_file():
+        raise InputError(f"--ssp {args.ssp}: no such file")
+    stage = Staging(out)
     try:
-        system = read_ssp(ssp)
-        apply_overrides(system, settings.parameters)     # so metrics see the overrides too
-        if args.engine == "libcosim":
-            from .libcosim_runner import simulate_libcosim
-            res = simulate_libcosim(ssp, settings)
-        else:
-            res = simulate(system, settings)
-    except CosimError as exc:
-        print(f"error: {exc}\n(results up to the failure are in {settings.output})", file=sys.stderr)
-        return 2
-    except (SspError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    summary = sc.metrics(res, system) if sc.metrics else {}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    figures = sc.figures(res, out, system) if sc.figures else []
+        with redirected_tempdir(stage.path / ".tmp") as tmp:
+            ssp = Path(args.ssp) if args.ssp else out / f"{sc.name}.ssp"
+            if not ssp.exists():
+                print(f"building {sc.name}.ssp ...", file=sys.stderr)
+                ssp = build_all(stage.path, fmus=sc.fmus, scenarios=[sc.name])[sc.name]
+            overrides = _run_overrides(sc, ssp, args)
+            system = read_ssp(unpack_ssp(ssp, into=tmp / "ssp"))
+            apply_overrides(system, overrides)     # so metrics see the overrides too
+            settings = SimulationSettings(step_size=args.step, stop_time=args.stop_time,
+                                          coupling=args.coupling, output=stage.path / f"{sc.name}.csv",
+                                          progress=_progress, parameters=overrides)
+            try:
+                step_count(system.start_time, system.stop_time if args.stop_time is None else args.stop_time,
+                           args.step)
+            except ValueError as exc:
+                raise InputError(f"--stop-time/--step: {exc}") from None
+            print(f"running {sc.name}: {sc.description}", file=sys.stderr)
+            try:
+                if args.engine == "libcosim":
+                    from .libcosim_runner import simulate_libcosim
+                    res = simulate_libcosim(ssp, settings)
+                else:
+                    res = simulate(system, settings)
+            except CosimError as exc:
+                kept = _keep_failed(stage, settings.output, out)
+                print(f"error: {exc} (results up to the failure are in {kept}; {out} is unchanged)",
+                      file=sys.stderr)
+                return 2
+            summary = sc.metrics(res, system) if sc.metrics else {}
+            (stage.path / "summary.json").write_text(json.dumps(summary, indent=2))
+            figures = sc.figures(res, stage.path, system) if sc.figures else []
+        shutil.rmtree(stage.path / ".tmp", ignore_errors=True)
+        shutil.rmtree(out / "failed", ignore_errors=True)      # superseded by this good run
+        written = {p.name for p in [settings.output, stage.path / "summary.json", *map(Path, figures)]}
+        stage.commit()
+    finally:
+        stage.discard()
     print(json.dumps(summary, indent=2))
-    for f in [settings.output, out / "summary.json", *figures]:
-        print(f"wrote {f}")
+    for name in sorted(written):
+        print(f"wrote {out / name}")
     return 0
 
 
-def _campaign_ssps(spec, args):
-    """The SSPs a campaign system needs, built once into OUT/build (or taken from --build)."""
-    return _system_ssps(spec.system, args)
+def _keep_failed(stage, csv, out):
+    """Move a failed run's CSV into OUT/failed/, beside (never over) the results in OUT."""
+    import os
+    failed = out / "failed"
+    failed.mkdir(parents=True, exist_ok=True)
+    target = failed / Path(csv).name
+    if Path(csv).exists():
+        os.replace(csv, target)
+    return target
 
 
-def _system_ssps(system, args):
+def _system_ssps(system, args, folder):
+    """The SSPs a campaign system needs: from --build if they are all there, else built into
+    --build or FOLDER/build."""
     from .scenarios import CAMPAIGN_SYSTEMS, SCENARIOS, build_all
     names = CAMPAIGN_SYSTEMS[system].ssps
-    build = Path(args.build) if args.build else Path(args.out) / "build"
+    build = Path(args.build) if args.build else Path(folder) / "build"
     if args.build and all((build / f"{n}.ssp").exists() for n in names):
         return {n: build / f"{n}.ssp" for n in names}
     fmus = sorted({f for n in names for f in SCENARIOS[n].fmus})
@@ -101,72 +197,172 @@ def _system_ssps(system, args):
     return {n: built[n] for n in names}
 
 
-def _campaign_both(spec, args):
-    """The campaign flown by each autopilot into OUT/smc and OUT/pid, then compared side by side."""
-    from .campaign import compare_campaigns, run_campaign, with_controller
-    out = Path(args.out)
-    ssps = _campaign_ssps(spec, args)
-    dirs = {}
-    for ctrl in ("smc", "pid"):
-        dirs[ctrl] = out / ctrl
-        run_campaign(with_controller(spec, ctrl), dirs[ctrl], ssps, runs=args.runs, workers=args.workers,
-                     dask=args.dask, scheduler=args.scheduler, seed=args.seed)
-    for path in compare_campaigns(dirs, out):
-        print(f"wrote {path}")
-    return 0
-
-
-def _cmd_campaign(args):
-    from .campaign import load_spec, rerun, run_campaign
-    if args.target[0] == "rerun":
-        if len(args.target) != 3:
-            print("usage: auvdock campaign rerun DIR INDEX --out D", file=sys.stderr)
-            return 2
-        from .campaign import stored_ssps
-        system, ssps = stored_ssps(args.target[1])
-        # a shipped or copied campaign has lost its /tmp build: rebuild (or take --build)
-        if args.build or ssps is None:
-            ssps = _system_ssps(system, args)
-        row, stored = rerun(args.target[1], int(args.target[2]), args.out, ssps=ssps)
-        same = stored is not None and all(row.get(k) == stored.get(k) or _both_nan(row.get(k), stored.get(k))
-                                          for k in stored if k not in ("wall_time_s", "figures"))
-        print(json.dumps({k: v for k, v in row.items()}, indent=2, default=str))
-        print(f"wrote {args.out}; the row {'reproduces' if same else 'DIFFERS FROM'} the stored one",
-              file=sys.stderr)
-        return 0 if same else 1
-    if len(args.target) != 1:
-        print("usage: auvdock campaign SPEC.toml --out DIR", file=sys.stderr)
-        return 2
-    from .scenarios import CAMPAIGN_SYSTEMS
-    try:
-        spec = load_spec(args.target[0])
-        if spec.system not in CAMPAIGN_SYSTEMS:
-            raise ValueError(f"unknown campaign system {spec.system!r}; known: {sorted(CAMPAIGN_SYSTEMS)}")
-    except (OSError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+def _spec_of(args, target):
+    """The spec at ``target`` with --navigation and a single --controller applied."""
+    from .campaign import load_spec, with_controller, with_navigation
+    spec = load_spec(target)
     if args.navigation:
-        from .campaign import with_navigation
         spec = with_navigation(spec, args.navigation)
-    if args.set:
-        from .campaign import with_overrides
-        spec = with_overrides(spec, dict(args.set))
-    if args.controller == "both":
-        return _campaign_both(spec, args)
-    if args.controller:
-        from .campaign import with_controller
+    if args.controller in ("smc", "pid"):
         spec = with_controller(spec, args.controller)
-    ssps = _campaign_ssps(spec, args)
-    rows = run_campaign(spec, args.out, ssps, runs=args.runs, workers=args.workers,
-                        dask=args.dask, scheduler=args.scheduler, seed=args.seed)
-    summary = json.loads((Path(args.out) / "summary.json").read_text())
+    return spec
+
+
+def _with_sets(spec, ssps, args):
+    """The spec with --set, each typed by its variable in every system the runs can use (the spec's
+    own [overrides] checked there too, before anything runs)."""
+    from .campaign import campaign_variables, with_overrides
+    from .overrides import resolve_overrides
+    if not (args.set or spec.overrides):
+        return spec
+    variables = campaign_variables(spec, ssps)
+    resolve_overrides(spec.overrides, variables)
+    return with_overrides(spec, resolve_overrides(dict(args.set), variables))
+
+
+def _report(out, rows):
+    summary = json.loads((Path(out) / "summary.json").read_text())
     for name, r in summary["rates"].items():
         lo, hi = r["wilson95"]
         print(f"{name:>28}: {r['count']:5d}/{len(rows)} = {100 * r['rate']:5.1f} % "
               f"(95 % {100 * lo:.1f}-{100 * hi:.1f} %)")
     for f in ("runs.parquet", "summary.json", "failures.csv", "envelope.png"):
-        print(f"wrote {Path(args.out) / f}")
+        print(f"wrote {Path(out) / f}")
+
+
+def _campaign_run(spec, out, ssps, args, resume=False):
+    """run_campaign; the exit status: 0, or 130 after an interrupt and 1 after the loss of every
+    worker, each told in one line (the rows done are kept, and --resume finishes the campaign)."""
+    from .campaign import NoWorkersError, run_campaign
+    try:
+        rows = run_campaign(spec, out, ssps, runs=args.runs, workers=args.workers, scheduler=args.scheduler,
+                            seed=args.seed, resume=resume, force=args.force)
+    except (KeyboardInterrupt, NoWorkersError) as exc:
+        try:
+            counts = json.loads((Path(out) / "summary.json").read_text()).get("counts", {})
+        except (OSError, ValueError):
+            counts = {}
+        why = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"error: {exc}"
+        print(f"{why}: {counts.get('done', 0)} of {counts.get('requested', '?')} runs kept in {out}; "
+              f"finish with: auvdock campaign --resume {out}", file=sys.stderr)
+        return 130 if isinstance(exc, KeyboardInterrupt) else 1
+    _report(out, rows)
     return 0
+
+
+def _cmd_campaign(args):
+    if args.target[:1] == ["rerun"]:
+        return _campaign_rerun(args)
+    if args.resume:
+        return _campaign_resume(args)
+    if len(args.target) != 1:
+        raise InputError("campaign: give one SPEC.toml (or --resume DIR, or rerun DIR INDEX --out D)")
+    if not args.out:
+        raise InputError("campaign: --out DIR is needed (the campaign's folder)")
+    out = Path(args.out)
+    spec = _spec_of(args, args.target[0])
+    _refuse_nonempty(out, args.force)
+    existed = out.exists()
+    had_build = (out / "build").exists()
+    try:
+        ssps = _system_ssps(spec.system, args, out)
+        if args.controller == "both":
+            return _campaign_both(spec, ssps, args)
+        spec = _with_sets(spec, ssps, args)
+    except InputError:
+        # leave the folder as it was: what the check needed built goes again
+        if not existed:
+            shutil.rmtree(out, ignore_errors=True)
+        elif not had_build and not args.build:
+            shutil.rmtree(out / "build", ignore_errors=True)
+        raise
+    return _campaign_run(spec, out, ssps, args)
+
+
+def _campaign_both(spec, ssps, args):
+    """The campaign flown by each autopilot into OUT/smc and OUT/pid, then compared side by side."""
+    from .campaign import compare_campaigns, with_controller
+    out = Path(args.out)
+    specs = {ctrl: _with_sets(with_controller(spec, ctrl), ssps, args) for ctrl in ("smc", "pid")}
+    for ctrl, s in specs.items():
+        status = _campaign_run(s, out / ctrl, ssps, args)
+        if status:
+            return status
+    for path in compare_campaigns({ctrl: out / ctrl for ctrl in specs}, out):
+        print(f"wrote {path}")
+    return 0
+
+
+def _campaign_resume(args):
+    from .campaign import SPEC_COPY, load_spec, read_manifest
+    from .campaign_spec import canonical_form, spec_differences, spec_digest
+    folder = Path(args.resume)
+    if args.out and Path(args.out).resolve() != folder.resolve():
+        raise InputError(f"--out {args.out} and --resume {folder}: name the same folder, or only --resume")
+    if len(args.target) > 1:
+        raise InputError("campaign --resume DIR: give at most the SPEC.toml the campaign was started with")
+    if not args.target and (args.set or args.navigation or args.controller):
+        raise InputError("campaign --resume DIR: runs the stored spec; give the SPEC.toml too to repeat "
+                         "--set, --navigation or --controller")
+    if args.controller == "both":
+        raise InputError("campaign --resume: resume OUT/smc and OUT/pid one at a time")
+    manifest = read_manifest(folder)
+    spec = load_spec(folder / SPEC_COPY)
+    stored = manifest.get("ssps", {})
+    if not args.build and stored and all(Path(p).exists() for p in stored.values()):
+        ssps = {k: Path(p) for k, p in stored.items()}
+    else:
+        ssps = _system_ssps(spec.system, args, folder)
+    if args.target:
+        given = _with_sets(_spec_of(args, args.target[0]), ssps, args)
+        if spec_digest(given) != spec_digest(spec):
+            diff = spec_differences(canonical_form(spec), canonical_form(given)) or ["its canonical form"]
+            raise InputError(f"{args.target[0]}: differs from the spec of the campaign in {folder} "
+                             f"({'; '.join(diff)})")
+    return _campaign_run(spec, folder, ssps, args, resume=True)
+
+
+def _campaign_rerun(args):
+    from .campaign import read_runs, rerun, stored_ssps
+    from .safe_io import Staging
+    if len(args.target) != 3:
+        raise InputError("campaign rerun: give DIR INDEX (and --out D)")
+    folder, text = Path(args.target[1]), args.target[2]
+    if not folder.is_dir():
+        raise InputError(f"campaign rerun {folder}: no such campaign folder")
+    try:
+        index = int(text)
+    except ValueError:
+        raise InputError(f"campaign rerun INDEX {text!r}: not an integer") from None
+    system, ssps = stored_ssps(folder)
+    try:
+        indices = [r["index"] for r in read_runs(folder)]
+    except OSError as exc:
+        raise InputError(f"campaign rerun {folder}: no readable runs.parquet ({exc})") from None
+    if index not in indices:
+        raise InputError(f"campaign rerun INDEX {index}: {folder} has no such run "
+                         f"({len(indices)} runs, {min(indices, default=0)}..{max(indices, default=-1)})")
+    if not args.out:
+        raise InputError("campaign rerun: --out D is needed (the run's CSV and figures)")
+    out = Path(args.out)
+    _refuse_nonempty(out, args.force)
+    # a shipped or copied campaign has lost its /tmp build: rebuild (or take --build)
+    if args.build or ssps is None:
+        ssps = _system_ssps(system, args, out)
+    stage = Staging(out)
+    try:
+        row, stored = rerun(folder, index, stage.path, ssps=ssps)
+        row["figures"] = [str(out / Path(p).name) for p in row.get("figures", [])]   # where they are moved
+        (stage.path / "row.json").write_text(json.dumps(row, indent=2, default=str))
+        stage.commit()
+    finally:
+        stage.discard()
+    same = stored is not None and all(
+        row.get(k) == stored.get(k) or _both_nan(row.get(k), stored.get(k))
+        for k in stored if k not in ("wall_time_s", "figures"))
+    print(json.dumps(row, indent=2, default=str))
+    print(f"wrote {out}; the row {'reproduces' if same else 'DIFFERS FROM'} the stored one", file=sys.stderr)
+    return 0 if same else 1
 
 
 def _both_nan(a, b):
@@ -189,8 +385,7 @@ def _cmd_host_env(args):
     try:
         env = python_host_env()
     except RuntimeError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        raise InputError(str(exc)) from None
     for key, value in env.items():
         print(f"export {key}={shlex.quote(value)}")
     return 0
@@ -205,7 +400,29 @@ def _gain_override(text):
         numbers = tuple(float(v) for v in value.split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"{value!r} is not a number list") from None
+    if not all(math.isfinite(v) for v in numbers):
+        raise argparse.ArgumentTypeError(f"{value!r}: every number must be finite")
     return mode, attr, numbers
+
+
+def _with_gains(gains, assignments):
+    """``gains`` with the --set MODE.ATTR=VALUE of analyse applied; InputError names a bad one."""
+    from dataclasses import fields, replace
+    from auvdock_smc.parameters import ModeGains
+    modes = [f.name for f in fields(gains) if isinstance(getattr(gains, f.name), ModeGains)]
+    attrs = [f.name for f in fields(ModeGains) if f.name != "integral"]
+    for mode, attr, numbers in assignments:
+        if mode not in modes:
+            raise unknown_name(f"--set {mode}.{attr}: the SMC has no mode", mode, modes)
+        if attr not in attrs:
+            raise unknown_name(f"--set {mode}.{attr}: a mode has no gain", attr, attrs)
+        mg = gains.mode(mode)
+        if attr == "poles" and len(numbers) != len(mg.poles):
+            raise InputError(f"--set {mode}.poles: takes {len(mg.poles)} poles, got {len(numbers)}")
+        if attr != "poles" and len(numbers) != 1:
+            raise InputError(f"--set {mode}.{attr}: takes one number, got {len(numbers)}")
+        gains = replace(gains, **{mode: replace(mg, **{attr: numbers if attr == "poles" else numbers[0]})})
+    return gains
 
 
 def _pid_report(args):
@@ -250,9 +467,7 @@ def _cmd_floor(args):
     from .navigation_floor import cross_track_floor, depth_floor
     params = NavigationParams(**dict(args.set))
     if params.problems() or args.speed <= 0.0 or not 0.0 <= args.since < args.duration:
-        print("error: " + "; ".join(params.problems() or ["--speed must be > 0 and 0 <= --since < "
-                                                          "--duration"]), file=sys.stderr)
-        return 2
+        raise InputError("; ".join(params.problems() or ["--speed must be > 0 and 0 <= --since < --duration"]))
     t, sigma = cross_track_floor(params, args.speed, args.duration)
     late = sigma[t >= args.since]
     print(f"cross-track floor from {args.since:g} to {args.duration:g} s at {args.speed:g} m/s: "
@@ -263,26 +478,17 @@ def _cmd_floor(args):
 
 
 def _cmd_analyse(args):
-    from dataclasses import replace
     if args.controller == "pid":
         return _pid_report(args)
     from .analysis import format_report, sliding_mode_report
     from auvdock_smc.parameters import DEFAULT_GAINS
-    gains = DEFAULT_GAINS
-    for mode, attr, numbers in args.set:
-        mg = gains.mode(mode)
-        value = numbers if attr == "poles" else numbers[0]
-        gains = replace(gains, **{mode: replace(mg, **{attr: value})})
+    gains = _with_gains(DEFAULT_GAINS, args.set)
     from auvdock_plant.parameters import COEFFICIENT_SETS, toward_unadjusted
     # the plant FMU's ranges: beyond them the analysis would extrapolate
     if args.plant_set not in COEFFICIENT_SETS:
-        print(f"error: --plant-set {args.plant_set}: the plant has sets {sorted(COEFFICIENT_SETS)}",
-              file=sys.stderr)
-        return 2
+        raise InputError(f"--plant-set {args.plant_set}: the plant has sets {sorted(COEFFICIENT_SETS)}")
     if not 0.0 <= args.unadjusted_fraction <= 1.0:
-        print(f"error: --unadjusted-fraction {args.unadjusted_fraction}: must be within [0, 1]",
-              file=sys.stderr)
-        return 2
+        raise InputError(f"--unadjusted-fraction {args.unadjusted_fraction}: must be within [0, 1]")
     plant = toward_unadjusted(COEFFICIENT_SETS[args.plant_set], args.unadjusted_fraction)
     report = sliding_mode_report(gains, h=args.step, uncertainty=args.uncertainty, plant=plant)
     report["plant"] = {"coefficient_set": args.plant_set, "unadjusted_fraction": args.unadjusted_fraction}
@@ -324,61 +530,68 @@ def _cmd_validate(args):
     from fmpy.validation import validate_fmu
     problems = 0
     for fmu in args.fmus:
-        found = validate_fmu(fmu)
+        if not Path(fmu).is_file():
+            raise InputError(f"validate {fmu}: no such file")
+        try:
+            found = validate_fmu(fmu)
+        except Exception as exc:  # noqa: BLE001 - fmpy raises many types for a damaged archive
+            raise InputError(f"validate {fmu}: not a readable FMU ({type(exc).__name__}: {exc})") from None
         problems += len(found)
         print(f"{fmu}: " + ("no problems" if not found else "\n  ".join(["problems:"] + found)))
     return min(problems, 1)
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def console():
-    """The ``auvdock`` console script and ``python -m auvdock``: :func:`main`, then a hard exit.
-
-    pythonfmu 0.7.0's binary has a destructor (``finalizePythonInterpreter``)
-    that reads memory its own C++ exit handler has already freed; valgrind
-    shows it, and depending on the heap layout the process aborts with
-    "corrupted double-linked list" after all work is done.  Every file is
-    closed by then, so the command line skips the exit handlers.
-    """
-    import os
-    rc = main()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    os._exit(rc if isinstance(rc, int) else 1)
+    """The ``auvdock`` console script and ``python -m auvdock``: :func:`main`, with SIGTERM taken
+    as an interrupt (a campaign then keeps its rows, as on Ctrl-C)."""
+    signal.signal(signal.SIGTERM, _interrupt)
+    sys.exit(main())
 
 
-def main(argv=None):
-    """Run the command line; returns the exit code."""
+def _parser():
     from .scenarios import SCENARIOS
-    ap = argparse.ArgumentParser(prog="auvdock", description=__doc__)
+    ap = _Parser(prog="auvdock", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
     b = sub.add_parser("build", help="build the FMUs and the scenario SSP archives")
     b.add_argument("--out", default="build", help="output folder (default: build)")
     b.set_defaults(fn=_cmd_build)
     r = sub.add_parser("run", help="run a scenario through the FMUs and write CSV, PNG and summary.json")
     r.add_argument("scenario", choices=sorted(SCENARIOS))
-    r.add_argument("--out", default="out", help="output folder (default: out)")
+    r.add_argument("--out", default="out", help="output folder (default: out); must be empty unless --force")
+    r.add_argument("--force", action="store_true",
+                   help="write into a folder that is not empty (its files of the same name are replaced)")
     r.add_argument("--ssp", help="run this SSP instead of building <out>/<scenario>.ssp")
     r.add_argument("--controller", choices=("smc", "pid"), default="smc",
                    help="the autopilot: smc (default) or the PID/ILOS baseline (the scenario's -pid variant)")
-    r.add_argument("--step", type=float, default=0.1, help="communication step [s] (default 0.1)")
-    r.add_argument("--stop-time", type=float, default=None, help="override the stop time [s]")
+    r.add_argument("--step", type=_positive, default=0.1, help="communication step [s] (default 0.1)")
+    r.add_argument("--stop-time", type=_positive, default=None, help="override the stop time [s]")
     r.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi")
     r.add_argument("--engine", choices=("fmpy", "libcosim"), default="fmpy",
                    help="our fmpy master (default) or DNV's OSP libcosim, on the same SSP")
-    r.add_argument("--current", type=float, default=None,
+    r.add_argument("--current", type=_finite, default=None,
                    help="docking: current speed [m/s] toward -Y and -Z (launcher drifts against it)")
     r.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",
-                   default=[], help="override a parameter or input start value, e.g. "
-                                    "plant.delta_r_cmd=0.5236 (SI units, rad)")
+                   default=[], help="override a parameter or input start value, of its declared type, e.g. "
+                                    "plant.delta_r_cmd=0.5236 (SI units, rad) or controller.follow_flow=false")
     r.set_defaults(fn=_cmd_run)
-    c = sub.add_parser("campaign", help="Monte Carlo campaign of a TOML spec (or: campaign rerun DIR INDEX)")
-    c.add_argument("target", nargs="+", metavar="SPEC.toml | rerun DIR INDEX")
-    c.add_argument("--out", required=True, help="output folder")
-    c.add_argument("--runs", type=int, help="number of runs (default: the spec's)")
-    c.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
-    c.add_argument("--dask", action="store_true", help="run on a Dask LocalCluster")
+    c = sub.add_parser("campaign", help="Monte Carlo campaign of a TOML spec (or: campaign --resume DIR, "
+                                        "campaign rerun DIR INDEX)")
+    c.add_argument("target", nargs="*", metavar="SPEC.toml | rerun DIR INDEX")
+    c.add_argument("--out", help="output folder; must be empty unless --force")
+    c.add_argument("--resume", metavar="DIR",
+                   help="finish the campaign in DIR from the rows it has (refused if its spec or built "
+                        "systems changed)")
+    c.add_argument("--force", action="store_true", help="replace the campaign (or files) in --out")
+    c.add_argument("--runs", type=_run_count, help="number of runs, 1 to 10^6 (default: the spec's)")
+    c.add_argument("--workers", type=_at_least_one, default=2, help="worker processes, >= 1 (default 2)")
+    c.add_argument("--dask", action="store_true",
+                   help="accepted for older command lines: every campaign runs on a Dask LocalCluster")
     c.add_argument("--scheduler", help="run on the Dask scheduler at this address (tcp://host:8786)")
-    c.add_argument("--seed", type=int, help="seed (default: the spec's)")
+    c.add_argument("--seed", type=_not_negative_int, help="seed, >= 0 (default: the spec's)")
     c.add_argument("--build", help="folder of built SSPs to reuse (default: build into OUT/build)")
     c.add_argument("--controller", choices=("smc", "pid", "both"),
                    help="fly every run with the SMC or the PID/ILOS baseline (default: the spec's "
@@ -400,15 +613,15 @@ def main(argv=None):
     e.set_defaults(fn=_cmd_host_env)
     a = sub.add_parser("analyse", help="python-control report on the SMC design (exit 1 if a check fails)")
     a.add_argument("--out", help="also write the report as JSON here")
-    a.add_argument("--step", type=float, default=0.1, help="control step [s] (default 0.1)")
-    a.add_argument("--uncertainty", type=float, default=0.2,
+    a.add_argument("--step", type=_positive, default=0.1, help="control step [s] (default 0.1)")
+    a.add_argument("--uncertainty", type=_not_negative, default=0.2,
                    help="declared relative uncertainty of each coefficient group (default 0.2)")
     a.add_argument("--set", metavar="MODE.ATTR=VALUE", type=_gain_override, action="append",
                    default=[], help="override a gain, e.g. dive.poles=-0.3,-0.4,-0.5 or roll.lam=3")
     a.add_argument("--plant-set", type=int, default=0,
                    help="the plant's coefficient_set to check the design against (default 0, the "
                         "set the design model was identified on)")
-    a.add_argument("--unadjusted-fraction", type=float, default=0.0,
+    a.add_argument("--unadjusted-fraction", type=_finite, default=0.0,
                    help="the plant's unadjusted_fraction (default 0)")
     a.add_argument("--controller", choices=("smc", "pid"), default="smc",
                    help="smc: the sliding-mode design (default); pid: the PID/ILOS baseline's "
@@ -418,16 +631,16 @@ def main(argv=None):
                                      "figures allow on a straight run (no filter beats it)")
     f.add_argument("--set", metavar="FIGURE=VALUE", type=_figure_override, action="append", default=[],
                    help="a Navigation FMU figure, e.g. lbl_noise=0.05")
-    f.add_argument("--speed", type=float, default=2.0, help="speed over ground [m/s] (default 2)")
-    f.add_argument("--since", type=float, default=40.0, help="report from this time [s] (default 40)")
-    f.add_argument("--duration", type=float, default=80.0, help="length of the run [s] (default 80)")
+    f.add_argument("--speed", type=_finite, default=2.0, help="speed over ground [m/s] (default 2)")
+    f.add_argument("--since", type=_finite, default=40.0, help="report from this time [s] (default 40)")
+    f.add_argument("--duration", type=_finite, default=80.0, help="length of the run [s] (default 80)")
     f.set_defaults(fn=_cmd_floor)
     i = sub.add_parser("identify", help="identify the SMC's design model from trials of the plant FMU "
                                         "and write its coefficient module")
     i.add_argument("--out", required=True,
                    help="module to write (the shipped one is fmus/smc_controller/design_coefficients.py)")
     i.add_argument("--plant", help="AuvPlant.fmu to fly (default: build one)")
-    i.add_argument("--seed", type=int, default=1, help="seed of the trial programme (default 1)")
+    i.add_argument("--seed", type=_not_negative_int, default=1, help="seed of the trial programme (default 1)")
     i.set_defaults(fn=_cmd_identify)
     pa = sub.add_parser("paths", help="homing-path figures (paper Figs. 3, 4, 13) and SQP vs Dubins")
     pa.add_argument("--out", default="out/paths", help="output folder (default: out/paths)")
@@ -435,5 +648,18 @@ def main(argv=None):
     v = sub.add_parser("validate", help="fmpy validation of FMU files")
     v.add_argument("fmus", nargs="+")
     v.set_defaults(fn=_cmd_validate)
-    args = ap.parse_args(argv)
-    return args.fn(args)
+    return ap
+
+
+def main(argv=None):
+    """Run the command line; returns the exit code (2 for bad input, with one line on stderr)."""
+    from .exceptions import SspError
+    args = _parser().parse_args(argv)
+    try:
+        return args.fn(args)
+    except (InputError, SspError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130

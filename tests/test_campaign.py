@@ -46,7 +46,9 @@ def local_run(spec, ssps, tmp_path_factory):
 
 
 def _comparable(row):
-    return {k: v for k, v in row.items() if k != "wall_time_s"}
+    # NaN (a figure a run without capture has not) as None, so that equal rows compare equal
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()
+            if k != "wall_time_s"}
 
 
 def test_draws_are_reproducible_per_index_and_follow_the_spec(spec):
@@ -62,11 +64,11 @@ def test_draws_are_reproducible_per_index_and_follow_the_spec(spec):
 
 def test_bad_spec_names_the_input(tmp_path):
     path = tmp_path / "bad.toml"
-    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\nx = {uniform = [1.0]}\n')
-    with pytest.raises(ValueError, match="'x'"):
+    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ncurrent_speed = {uniform = [1.0]}\n')
+    with pytest.raises(ValueError, match="current_speed uniform"):
         load_spec(path)
-    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ny = {ref = "z"}\n')
-    with pytest.raises(ValueError, match="ref 'z'"):
+    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ndrift_speed = {ref = "current_speed"}\n')
+    with pytest.raises(ValueError, match="ref 'current_speed'"):
         load_spec(path)
 
 
@@ -130,9 +132,10 @@ def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
     # exit status 0 only if the rerun reproduces the stored row
     assert main(["campaign", "rerun", str(tmp_path / "c"), "0", "--out", str(tmp_path / "r")]) == 0
     # a shipped campaign (docs/campaigns) no longer has the build it recorded: --build stands in
-    meta = json.loads((tmp_path / "c" / "summary.json").read_text())
-    meta["ssps"] = "built by auvdock build"
-    (tmp_path / "c" / "summary.json").write_text(json.dumps(meta))
+    for record in ("summary.json", "campaign.json"):
+        meta = json.loads((tmp_path / "c" / record).read_text())
+        meta["ssps"] = "built by auvdock build"
+        (tmp_path / "c" / record).write_text(json.dumps(meta))
     with pytest.raises(FileNotFoundError, match="SSPs"):
         rerun(tmp_path / "c", 1, tmp_path / "r1")
     assert main(["campaign", "rerun", str(tmp_path / "c"), "1", "--out", str(tmp_path / "r1"),

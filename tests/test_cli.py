@@ -66,8 +66,9 @@ def test_set_takes_a_boolean_parameter(built, tmp_path):
         runs[tag] = read_csv(out / "docking.csv")
     # the feed-forward moves the track by centimetres (tests/test_swell.py), not by rounding
     assert max(abs(a - b) for a, b in zip(runs["default"]["plant.Y"], runs["off"]["plant.Y"])) > 0.01
-    bad = auvdock("run", "docking", "--out", str(tmp_path), "--set", "controller.follow_flow=maybe")
-    assert bad.returncode == 2 and "'maybe' is not a number, true or false" in bad.stderr
+    bad = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(tmp_path / "bad"),
+                  "--set", "controller.follow_flow=maybe")
+    assert bad.returncode == 2 and "controller.follow_flow is a Boolean: give true or false, not 'maybe'" in bad.stderr
 
 
 def test_bad_stop_time_is_refused_before_anything_runs(tmp_path):
@@ -87,18 +88,24 @@ def test_analyse_refuses_a_plant_the_plant_fmu_has_not(args, other):
     assert f"{args[0]} {args[1]}" in proc.stderr and other not in proc.stderr
 
 
-def test_run_failure_is_reported_with_component_variable_and_time(tmp_path):
+def test_run_failure_is_reported_with_component_variable_and_time(built, tmp_path):
     """Both stern planes hard over pitch the vehicle into a loop: at 85 deg of pitch the plant
     discards the step. The command exits 2 and names the component, the call, the time and the
-    variable, and the CSV keeps every row up to the failure."""
-    proc = auvdock("run", "turning-circle", "--out", str(tmp_path), "--set", "plant.delta_sp_cmd=0.5",
-                   "--set", "plant.delta_ss_cmd=0.5", "--set", "plant.delta_r_cmd=0")
+    variable; the good result already in the folder is untouched, and the failed run's CSV,
+    beside it in failed/, keeps every row up to the failure."""
+    good = tmp_path / "turning-circle.csv"
+    good.write_text("time\n0.0\n")
+    proc = auvdock("run", "turning-circle", "--ssp", str(built["turning-circle"]), "--out", str(tmp_path),
+                   "--force", "--set", "plant.delta_sp_cmd=0.5", "--set", "plant.delta_ss_cmd=0.5",
+                   "--set", "plant.delta_r_cmd=0")
     assert proc.returncode == 2
     err = proc.stderr
     assert "component 'plant' failed in fmi2DoStep at t = " in err and "DISCARD" in err
     assert "theta" in err and "results up to the failure are in" in err
+    assert good.read_text() == "time\n0.0\n" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "failed", "turning-circle.csv"]
     t_fail = float(err.split("at t = ")[1].split(" s")[0])
-    res = read_csv(tmp_path / "turning-circle.csv")
+    res = read_csv(tmp_path / "failed" / "turning-circle.csv")
     assert 1.0 < t_fail < 20.0 and res.time[-1] == pytest.approx(t_fail)
     assert abs(res["plant.theta"][-1]) > 1.3          # it was on its way past 85 deg
 
@@ -144,3 +151,18 @@ def test_floor_reports_the_lbl_floor_and_refuses_an_unknown_figure():
     assert bad.returncode == 2 and "'station'" in bad.stderr
     bad = auvdock("floor", "--set", "lbl_period=0")
     assert bad.returncode == 2 and "lbl_period" in bad.stderr
+
+
+def test_force_replaces_an_earlier_result_only_once_the_run_has_succeeded(built, tmp_path):
+    """--force over a folder with a result and a failed run's leftovers: the new CSV and summary
+    replace the old, and failed/ (superseded) goes; no staging folder is left beside it."""
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "summary.json").write_text('{"old": true}')
+    (tmp_path / "out" / "failed").mkdir()
+    proc = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(tmp_path / "out"), "--force",
+                   "--stop-time", "2")
+    assert proc.returncode == 0, proc.stderr
+    assert "old" not in json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert not (tmp_path / "out" / "failed").exists()
+    assert len(read_csv(tmp_path / "out" / "docking.csv")) == 21        # t = 0 and 20 steps of 0.1 s
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
