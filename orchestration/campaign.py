@@ -304,7 +304,7 @@ def _row_of(future, task):
         return _worker_died_row(task, f"{type(exc).__name__}: {exc}")
 
 
-def _run_on_dask(tasks, workers, on_row, scheduler=None, no_worker_timeout=60.0):
+def _run_on_dask(tasks, workers, on_row, scheduler=None, no_worker_timeout=60.0, scratch=None):
     """Run the ``tasks`` (an iterator, drawn a few per worker ahead) and call ``on_row`` with each
     row as its run finishes.
 
@@ -312,7 +312,8 @@ def _run_on_dask(tasks, workers, on_row, scheduler=None, no_worker_timeout=60.0)
     worker dies is retried once (the scheduler's ``allowed-failures``; a scheduler of your own
     takes its own setting).  With no worker for ``no_worker_timeout`` seconds,
     :class:`NoWorkersError`.  On any exception (an interrupt) the local workers are killed and
-    the pending tasks cancelled before it propagates.
+    the pending tasks cancelled before it propagates.  The LocalCluster's own files go into
+    ``scratch`` (default: the temporary folder).
     """
     import dask
     from distributed import Client, LocalCluster, wait
@@ -320,12 +321,14 @@ def _run_on_dask(tasks, workers, on_row, scheduler=None, no_worker_timeout=60.0)
     # one task sent to a worker per thread (the rest wait at the scheduler): a worker that dies
     # takes only the run it was flying with it
     with dask.config.set({"distributed.scheduler.allowed-failures": 1,
-                          "distributed.scheduler.worker-saturation": 1.0}):
+                          "distributed.scheduler.worker-saturation": 1.0,
+                          "temporary-directory": str(scratch) if scratch else None}):
         if scheduler:
             client = Client(scheduler, timeout="30s")
         else:
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.CRITICAL)
+                                   dashboard_address=None, silence_logs=logging.CRITICAL,
+                                   local_directory=str(scratch) if scratch else None)
             client = Client(cluster)
     pending = {}
     try:
@@ -436,7 +439,8 @@ def run_indices(spec, ssps, indices, seed=None, overrides=None, workers=2):
     rows = []
     with tempfile.TemporaryDirectory(prefix="auvdock_runs_") as scratch:
         scratch = Path(scratch).resolve()
-        _run_on_dask(_tasks(spec, ssps, indices, seed, scratch, typed), _checked_workers(workers), rows.append)
+        _run_on_dask(_tasks(spec, ssps, indices, seed, scratch, typed), _checked_workers(workers), rows.append,
+                     scratch=scratch / "dask")
     return sorted(rows, key=lambda r: r["index"])
 
 
@@ -516,7 +520,8 @@ def run_campaign(spec, out_dir, ssps, runs=None, workers=2, dask=True, scheduler
                     if bar:
                         bar(row)
                 if len(done) < runs:
-                    _run_on_dask(tasks, workers, on_row, scheduler, no_worker_timeout)
+                    _run_on_dask(tasks, workers, on_row, scheduler, no_worker_timeout,
+                                 (out_dir / SCRATCH / "dask").resolve())
         except BaseException:
             stopped = True
             raise
@@ -716,7 +721,7 @@ def rerun(campaign_dir, index, out_dir, ssps=None):
         tasks = _tasks(spec, ssps, [int(index)], meta["seed"], scratch,
                        _checked_overrides(spec, ssps), output=str(out_dir / f"run_{int(index)}.csv"),
                        figures_dir=str(out_dir))
-        _run_on_dask(tasks, 1, rows.append)
+        _run_on_dask(tasks, 1, rows.append, scratch=scratch / "dask")
     row = rows[0]
     atomic_write_text(out_dir / "row.json", json.dumps(row, indent=2, default=str))
     return row, stored

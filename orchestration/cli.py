@@ -6,6 +6,8 @@ command that writes results refuses an output folder that is not empty unless --
 and moves its files in only when it has succeeded.
 """
 import argparse
+from contextlib import contextmanager
+from dataclasses import replace
 import json
 import math
 from pathlib import Path
@@ -13,6 +15,7 @@ import shlex
 import shutil
 import signal
 import sys
+import threading
 
 from .exceptions import InputError, unknown_name
 
@@ -21,6 +24,32 @@ __all__ = ["main", "console"]
 
 def _progress(t, t_stop):
     print(f"  t = {t:7.1f} / {t_stop:.1f} s ({100 * t / t_stop:3.0f} %)", file=sys.stderr, flush=True)
+
+
+@contextmanager
+def _interrupts_between_steps():
+    """While FMUs run in this process, SIGINT and SIGTERM are noted and raised as KeyboardInterrupt
+    by the progress report (about once a second), outside the FMUs' code: raised inside it,
+    pythonfmu would turn the interrupt into the FMU's fatal error.  Yields the progress report."""
+    noted = []
+
+    def report(t, t_stop):
+        if noted:
+            raise KeyboardInterrupt
+        _progress(t, t_stop)
+
+    if threading.current_thread() is not threading.main_thread():
+        yield report
+        return
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    for s, handler in old.items():
+        if handler is not signal.SIG_IGN:             # nohup's choice stands
+            signal.signal(s, lambda signum, frame: noted.append(signum))
+    try:
+        yield report
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -139,7 +168,7 @@ def _cmd_run(args):
             apply_overrides(system, overrides)     # so metrics see the overrides too
             settings = SimulationSettings(step_size=args.step, stop_time=args.stop_time,
                                           coupling=args.coupling, output=stage.path / f"{sc.name}.csv",
-                                          progress=_progress, parameters=overrides)
+                                          parameters=overrides)
             try:
                 step_count(system.start_time, system.stop_time if args.stop_time is None else args.stop_time,
                            args.step)
@@ -151,7 +180,8 @@ def _cmd_run(args):
                     from .libcosim_runner import simulate_libcosim
                     res = simulate_libcosim(ssp, settings)
                 else:
-                    res = simulate(system, settings)
+                    with _interrupts_between_steps() as report:
+                        res = simulate(system, replace(settings, progress=report))
             except CosimError as exc:
                 kept = _keep_failed(stage, settings.output, out)
                 print(f"error: {exc} (results up to the failure are in {kept}; {out} is unchanged)",

@@ -155,7 +155,9 @@ class Staging:
     def __init__(self, out_dir):
         self.out_dir = Path(out_dir)
         self.out_dir.parent.mkdir(parents=True, exist_ok=True)
-        self.path = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.staging-", dir=self.out_dir.parent))
+        # absolute: FMU resource locations are file URIs
+        self.path = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.staging-",
+                                          dir=self.out_dir.parent.resolve()))
 
     def commit(self, into=None):
         """Move the staged entries into ``into`` (default ``out_dir``); returns their new paths."""

@@ -104,21 +104,3 @@ def docking_campaign_pair(built, tmp_path_factory, spec, overrides):
         rows[name] = run_campaign(load_spec(path), path.parent / "out", {"docking": built["docking"]},
                                   workers=2, progress=False)
     return rows
-
-
-# pythonfmu 0.7.0's binary reads freed memory in its exit-time destructor
-# (finalizePythonInterpreter, see auvdock.cli.console); depending on the heap
-# layout a process that loaded our FMUs can abort after its work is done.
-# Once pytest has reported, leave without running the exit handlers.
-def pytest_sessionfinish(session, exitstatus):
-    session.config._auvdock_exitstatus = int(exitstatus)
-
-
-def pytest_unconfigure(config):
-    import os
-    import sys
-    status = getattr(config, "_auvdock_exitstatus", None)
-    if status is not None:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
