@@ -1,14 +1,12 @@
-"""Campaign throughput: runs per minute on 2 workers, local process pool against a Dask LocalCluster.
+"""Campaign throughput: runs per minute on a Dask LocalCluster, each row persisted as it finishes.
 
 Run:  python bench/bench_campaign.py [--runs 24] [--workers 2] [--spec campaigns/paper.toml]
 
-Both runners do the same tasks (the first ``--runs`` indices of the spec) in
-the same session, on SSPs built once; the rows must agree, and the ratio of
-their rates is printed.  Start-up (pool spawn, cluster start) is included:
-it is what a user waits for.
+The campaign (the first ``--runs`` indices of the spec) is run twice in the same session,
+on SSPs built once; the rows of the two must agree (wall time aside).  Start-up (cluster
+start, the checks against the model descriptions) is included: it is what a user waits for.
 """
 import argparse
-import os
 import tempfile
 import time
 from pathlib import Path
@@ -23,26 +21,26 @@ def main():
     ap.add_argument("--spec", default=str(ROOT / "campaigns" / "paper.toml"))
     args = ap.parse_args()
     from auvdock.campaign import load_spec, run_campaign
-    from auvdock.scenarios import CAMPAIGN_SYSTEMS, build_all
+    from auvdock.safe_io import rows_equal
+    from auvdock.scenarios import CAMPAIGN_SYSTEMS, SCENARIOS, build_all
     spec = load_spec(args.spec)
     with tempfile.TemporaryDirectory(prefix="bench_campaign_") as tmp:
         names = list(CAMPAIGN_SYSTEMS[spec.system].ssps)
-        built = build_all(Path(tmp) / "build", fmus=["AuvPlant", "SmcController", "Launcher"], scenarios=names)
+        fmus = sorted({f for n in names for f in SCENARIOS[n].fmus})
+        built = build_all(Path(tmp) / "build", fmus=fmus, scenarios=names)
         ssps = {n: built[n] for n in names}
         rates, rows = {}, {}
-        for runner, kw in (("process pool", {}), ("dask LocalCluster", {"dask": True})):
+        for attempt in ("first", "second"):
             start = time.perf_counter()
-            rows[runner] = run_campaign(spec, Path(tmp) / runner.replace(" ", "_"), ssps, runs=args.runs,
-                                        workers=args.workers, progress=False, **kw)
+            rows[attempt] = run_campaign(spec, Path(tmp) / attempt, ssps, runs=args.runs,
+                                         workers=args.workers, progress=False)
             wall = time.perf_counter() - start
-            rates[runner] = 60.0 * args.runs / wall
-            sim = sum(r["t_end"] for r in rows[runner] if "t_end" in r)
-            print(f"{runner:>18}: {args.runs} runs in {wall:6.1f} s = {rates[runner]:6.1f} runs/min "
+            rates[attempt] = 60.0 * args.runs / wall
+            sim = sum(r["t_end"] for r in rows[attempt] if "t_end" in r)
+            print(f"{attempt:>6}: {args.runs} runs in {wall:6.1f} s = {rates[attempt]:6.1f} runs/min "
                   f"({sim / wall:5.1f} simulated s per wall s, {args.workers} workers)")
-    strip = lambda rs: [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rs]  # noqa: E731
-    print(f"rows identical: {strip(rows['process pool']) == strip(rows['dask LocalCluster'])}")
-    print(f"dask / pool rate ratio: {rates['dask LocalCluster'] / rates['process pool']:.2f}")
-    os._exit(0)
+    same = all(rows_equal(a, b, ("wall_time_s",)) for a, b in zip(rows["first"], rows["second"]))
+    print(f"rows identical: {same and len(rows['first']) == len(rows['second'])}")
 
 
 if __name__ == "__main__":
