@@ -10,7 +10,6 @@ patched out, docs/host-safety.md) runs ``--control-cycles`` cycles in the C host
 """
 import argparse
 from pathlib import Path
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -36,14 +35,14 @@ def main():
     ap.add_argument("--cycles", type=int, default=1000)
     ap.add_argument("--control-cycles", type=int, default=20)
     args = ap.parse_args()
+    from conftest import compiled_c_host
     from test_host_safety import CYCLES, CYCLES_C, FMUS, SHIPPED, c_cycles
     from auvdock.scenarios import build_all
     failures = 0
     with tempfile.TemporaryDirectory(prefix="bench_host_") as tmp:
         tmp = Path(tmp)
         built = build_all(tmp / "build", scenarios=[])
-        exe = tmp / "fmi2_cycles"
-        subprocess.run([shutil.which("gcc"), "-O1", "-Wall", "-o", str(exe), str(CYCLES_C), "-ldl"], check=True)
+        exe = compiled_c_host(CYCLES_C, tmp)
         script = tmp / "cycles.py"
         script.write_text(CYCLES)
         print(f"| FMU | fmpy, {args.cycles} cycles: exit [s] | C host, {args.cycles} cycles: exit [s] "

@@ -104,3 +104,14 @@ def docking_campaign_pair(built, tmp_path_factory, spec, overrides):
         rows[name] = run_campaign(load_spec(path), path.parent / "out", {"docking": built["docking"]},
                                   workers=2, progress=False)
     return rows
+
+
+def compiled_c_host(source, folder):
+    """A C host of tests/c_host/ (``source``) compiled with gcc into ``folder``: the executable."""
+    import shutil
+    import subprocess
+    gcc = shutil.which("gcc")
+    assert gcc, f"gcc is needed to build the C host ({source})"
+    exe = Path(folder) / Path(source).stem
+    subprocess.run([gcc, "-O1", "-Wall", "-o", str(exe), str(source), "-ldl"], check=True)
+    return exe

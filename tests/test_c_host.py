@@ -5,7 +5,6 @@ inputs the controller had in an fmpy docking run; its outputs must be the fmpy r
 environment is exactly what ``auvdock host-env`` prints (the README's recipe).
 """
 from pathlib import Path
-import shutil
 import subprocess
 
 import numpy as np
@@ -13,18 +12,14 @@ import pytest
 from fmpy import extract, read_model_description
 
 from auvdock.host_env import python_host_env
-from conftest import recording_controller_parameters
+from conftest import compiled_c_host, recording_controller_parameters
 
 HOST_C = Path(__file__).parent / "c_host" / "fmi2_host.c"
 
 
 @pytest.fixture(scope="module")
 def host(tmp_path_factory):
-    gcc = shutil.which("gcc")
-    assert gcc, "gcc is needed to build the C host (tests/c_host/fmi2_host.c)"
-    exe = tmp_path_factory.mktemp("c_host") / "fmi2_host"
-    subprocess.run([gcc, "-O1", "-Wall", "-o", str(exe), str(HOST_C), "-ldl"], check=True)
-    return exe
+    return compiled_c_host(HOST_C, tmp_path_factory.mktemp("c_host"))
 
 
 def test_c_host_reproduces_the_fmpy_run(host, built, controller_recording, tmp_path):

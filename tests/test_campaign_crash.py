@@ -18,25 +18,11 @@ import pytest
 
 from auvdock.campaign import ROW_LOG, SCRATCH, WORKER_DIED, load_spec, read_runs, run_campaign
 from auvdock.safe_io import read_row_log, rows_equal
+from test_campaign import SPEC as CAMPAIGN_SPEC
 
-SPEC = """
-[campaign]
-name = "short"
-system = "docking"
-runs = 12
-seed = 5
-
-[inputs]
-start = "docking"
-heave_phase_deg = {uniform = [-180.0, 180.0]}
-current_speed = {uniform = [0.1, 0.2]}
-current_direction_deg = -90.0
-current_down = {ref = "current_speed", factor = -1.0}
-drift_speed = {ref = "current_speed"}
-drift_direction_deg = 90.0
-start_heading_deg = {uniform = [-5.0, 5.0]}
-stop_time = 1.0
-"""
+# test_campaign's docking-start campaign, flown for 1 s
+SPEC = CAMPAIGN_SPEC.replace("runs = 3", "runs = 12").replace("seed = 7", "seed = 5").replace(
+    "stop_time = 12.0", "stop_time = 1.0")
 IGNORED = ("wall_time_s",)      # the only field that depends on the machine's load
 
 

@@ -67,16 +67,18 @@ SPEC_CASES = [
     ("override of a component the runs lack", spec('[overrides]\n"navigation.seed" = 3'), "'navigation'"),
 ]
 
+CAMPAIGN_ARGS = ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD"]
+RUN_ARGS = ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force"]
 CLI_CASES = [
-    ("--workers 0", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--workers", "0"], "--workers: '0'"),
-    ("--workers two", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--workers", "two"], "--workers: 'two'"),
-    ("--seed -1", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--seed", "-1"], "--seed: '-1'"),
-    ("--runs 0", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--runs", "0"], "--runs: '0'"),
-    ("--runs 2000000", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--runs", "2000000"], "--runs: '2000000'"),
-    ("campaign --set Boolean 3", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--set", "controller.follow_flow=3"], "controller.follow_flow is a Boolean"),
-    ("campaign --set Integer 1.9", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--set", "plant.coefficient_set=1.9"], "plant.coefficient_set is an Integer"),
-    ("campaign --set Real true", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--set", "controller.u_dock=true"], "controller.u_dock is a Real"),
-    ("--set without a value", ["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD", "--set", "controller.u_dock"], "--set 'controller.u_dock'"),
+    ("--workers 0", [*CAMPAIGN_ARGS, "--workers", "0"], "--workers: '0'"),
+    ("--workers two", [*CAMPAIGN_ARGS, "--workers", "two"], "--workers: 'two'"),
+    ("--seed -1", [*CAMPAIGN_ARGS, "--seed", "-1"], "--seed: '-1'"),
+    ("--runs 0", [*CAMPAIGN_ARGS, "--runs", "0"], "--runs: '0'"),
+    ("--runs 2000000", [*CAMPAIGN_ARGS, "--runs", "2000000"], "--runs: '2000000'"),
+    ("campaign --set Boolean 3", [*CAMPAIGN_ARGS, "--set", "controller.follow_flow=3"], "controller.follow_flow is a Boolean"),
+    ("campaign --set Integer 1.9", [*CAMPAIGN_ARGS, "--set", "plant.coefficient_set=1.9"], "plant.coefficient_set is an Integer"),
+    ("campaign --set Real true", [*CAMPAIGN_ARGS, "--set", "controller.u_dock=true"], "controller.u_dock is a Real"),
+    ("--set without a value", [*CAMPAIGN_ARGS, "--set", "controller.u_dock"], "--set 'controller.u_dock'"),
     ("a campaign folder not empty", ["campaign", "SPEC", "--out", "OUT", "--build", "BUILD"], "not empty; give --force"),
     ("missing spec", ["campaign", "OUT/nosuch.toml", "--out", "OUT", "--force", "--build", "BUILD"], "nosuch.toml"),
     ("--resume of a folder that is no campaign", ["campaign", "--resume", "OUT"], "not a campaign folder"),
@@ -87,15 +89,15 @@ CLI_CASES = [
     ("run --ssp truncated", ["run", "docking", "--ssp", "CUT_SSP", "--out", "OUT", "--force"], "truncated.ssp"),
     ("run --ssp with a corrupt FMU", ["run", "docking", "--ssp", "BAD_FMU_SSP", "--out", "OUT", "--force"], "Launcher.fmu is not a readable FMU"),
     ("run --ssp missing", ["run", "docking", "--ssp", "OUT/nosuch.ssp", "--out", "OUT", "--force"], "nosuch.ssp: no such file"),
-    ("run --current 3", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--current", "3"], "--current 3"),
+    ("run --current 3", [*RUN_ARGS, "--current", "3"], "--current 3"),
     ("run --current off docking", ["run", "turning-circle", "--ssp", "TC_SSP", "--out", "OUT", "--force", "--current", "0.1"], "--current 0.1"),
-    ("run --step -1", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--step", "-1"], "--step: '-1'"),
-    ("run --stop-time off the grid", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--stop-time", "1.05"], "--stop-time/--step"),
-    ("run --set Boolean maybe", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--set", "controller.follow_flow=maybe"], "controller.follow_flow is a Boolean"),
-    ("run --set Integer 1.9", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--set", "plant.coefficient_set=1.9"], "plant.coefficient_set is an Integer"),
-    ("run --set Real true", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--set", "plant.delta_r_cmd=true"], "plant.delta_r_cmd is a Real"),
-    ("run --set unknown variable", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--set", "plant.nosuch=1"], "'nosuch'"),
-    ("run --set Real nan", ["run", "docking", "--ssp", "SSP", "--out", "OUT", "--force", "--set", "plant.delta_r_cmd=nan"], "plant.delta_r_cmd is a Real"),
+    ("run --step -1", [*RUN_ARGS, "--step", "-1"], "--step: '-1'"),
+    ("run --stop-time off the grid", [*RUN_ARGS, "--stop-time", "1.05"], "--stop-time/--step"),
+    ("run --set Boolean maybe", [*RUN_ARGS, "--set", "controller.follow_flow=maybe"], "controller.follow_flow is a Boolean"),
+    ("run --set Integer 1.9", [*RUN_ARGS, "--set", "plant.coefficient_set=1.9"], "plant.coefficient_set is an Integer"),
+    ("run --set Real true", [*RUN_ARGS, "--set", "plant.delta_r_cmd=true"], "plant.delta_r_cmd is a Real"),
+    ("run --set unknown variable", [*RUN_ARGS, "--set", "plant.nosuch=1"], "'nosuch'"),
+    ("run --set Real nan", [*RUN_ARGS, "--set", "plant.delta_r_cmd=nan"], "plant.delta_r_cmd is a Real"),
     ("run into a folder not empty", ["run", "docking", "--ssp", "SSP", "--out", "OUT"], "not empty; give --force"),
     ("validate a file that is no FMU", ["validate", "BAD_SSP"], "not_a_zip.ssp: not a readable FMU"),
     ("validate a missing file", ["validate", "OUT/nosuch.fmu"], "nosuch.fmu: no such file"),
@@ -164,8 +166,7 @@ def run_case(argv, text, tmp_path, capsys, files, spec_text=None):
 
 @pytest.mark.parametrize("case, spec_text, text", SPEC_CASES, ids=[c[0] for c in SPEC_CASES])
 def test_a_bad_spec_exits_2_naming_the_key_and_changes_nothing(case, spec_text, text, tmp_path, capsys, files):
-    run_case(["campaign", "SPEC", "--out", "OUT", "--force", "--build", "BUILD"], text, tmp_path, capsys, files,
-             spec_text)
+    run_case(CAMPAIGN_ARGS, text, tmp_path, capsys, files, spec_text)
 
 
 @pytest.mark.parametrize("case, argv, text", CLI_CASES, ids=[c[0] for c in CLI_CASES])

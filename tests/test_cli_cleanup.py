@@ -12,18 +12,7 @@ import time
 
 import pytest
 
-SPEC = """
-[campaign]
-system = "docking"
-runs = 6
-seed = 3
-
-[inputs]
-start = "docking"
-heave_phase_deg = {uniform = [-180.0, 180.0]}
-stop_time = 1.0
-"""
-
+from test_campaign_crash import SPEC
 
 def auvdock(tmpdir, *args, cwd=None):
     env = dict(os.environ, TMPDIR=str(tmpdir))
@@ -79,7 +68,8 @@ def test_a_campaign_leaves_no_temporary_folder(built, tmp_path, tmpdir_, interru
     spec = tmp_path / "spec.toml"
     spec.write_text(SPEC)
     out = tmp_path / "c"
-    proc = auvdock(tmpdir_, "campaign", str(spec), "--out", str(out), "--build", str(built["docking"].parent))
+    proc = auvdock(tmpdir_, "campaign", str(spec), "--out", str(out), "--build", str(built["docking"].parent),
+                   "--runs", "6")
     if interrupt:
         deadline = time.monotonic() + 300
         while not (out / "runs.jsonl").exists() or not (out / "runs.jsonl").read_text():

@@ -16,6 +16,7 @@ from fmpy import extract, read_model_description
 
 from auvdock.host_env import python_host_env
 from auvdock.host_safety import LINUX_BINARY, exit_destructor_state
+from conftest import compiled_c_host
 
 FMUS = ("AuvPlant", "SmcController", "PidController", "Launcher", "Navigation")
 CYCLES_C = Path(__file__).parent / "c_host" / "fmi2_cycles.c"
@@ -67,11 +68,7 @@ def test_an_fmpy_process_cycles_every_fmu_and_exits_normally(built, tmp_path):
 
 @pytest.fixture(scope="module")
 def cycles_host(tmp_path_factory):
-    gcc = shutil.which("gcc")
-    assert gcc, "gcc is needed to build the C host (tests/c_host/fmi2_cycles.c)"
-    exe = tmp_path_factory.mktemp("c_cycles") / "fmi2_cycles"
-    subprocess.run([gcc, "-O1", "-Wall", "-o", str(exe), str(CYCLES_C), "-ldl"], check=True)
-    return exe
+    return compiled_c_host(CYCLES_C, tmp_path_factory.mktemp("c_cycles"))
 
 
 def c_cycles(exe, fmu, cycles, folder):

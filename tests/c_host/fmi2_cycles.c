@@ -8,52 +8,7 @@
  * library's destructors run as in any host: the exit code tells whether they did so cleanly.
  * A status above fmi2Warning ends the run with exit code 2; a missing symbol with 3.
  */
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef double fmi2Real;
-typedef int fmi2Boolean;
-typedef const char *fmi2String;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String,
-                                   fmi2String, ...);
-typedef struct {
-    fmi2CallbackLogger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
-    fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
-
-typedef fmi2Component (*Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
-                                     const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
-typedef fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
-                                      fmi2Real);
-typedef fmi2Status (*Simple)(fmi2Component);
-typedef fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
-typedef void (*FreeInstance)(fmi2Component);
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
-{
-    (void)env;
-    (void)category;
-    if (status > fmi2Warning) fprintf(stderr, "[%d] %s: %s\n", (int)status, instance, message);
-}
-
-static void *sym(void *lib, const char *name)
-{
-    void *f = dlsym(lib, name);
-    if (!f) {
-        fprintf(stderr, "missing %s: %s\n", name, dlerror());
-        exit(3);
-    }
-    return f;
-}
+#include "fmi2_host.h"
 
 #define CHECK(call, what)                                               \
     do {                                                                \
@@ -70,31 +25,21 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: %s BINARY GUID RESOURCES_URI CYCLES\n", argv[0]);
         return 1;
     }
-    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen %s: %s\n", argv[1], dlerror());
-        return 3;
-    }
-    Instantiate instantiate = (Instantiate)sym(lib, "fmi2Instantiate");
-    SetupExperiment setup = (SetupExperiment)sym(lib, "fmi2SetupExperiment");
-    Simple enter = (Simple)sym(lib, "fmi2EnterInitializationMode");
-    Simple exit_init = (Simple)sym(lib, "fmi2ExitInitializationMode");
-    Simple terminate = (Simple)sym(lib, "fmi2Terminate");
-    DoStep do_step = (DoStep)sym(lib, "fmi2DoStep");
-    FreeInstance free_instance = (FreeInstance)sym(lib, "fmi2FreeInstance");
+    Fmi2 fmu;
+    load_fmi2(argv[1], &fmu);
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     for (k = 0; k < cycles; k++) {
-        fmi2Component c = instantiate("cycle", fmi2CoSimulation, argv[2], argv[3], &cb, 0, 1);
+        fmi2Component c = fmu.instantiate("cycle", fmi2CoSimulation, argv[2], argv[3], &cb, 0, 0);
         if (!c) {
             fprintf(stderr, "cycle %ld: fmi2Instantiate failed\n", k);
             return 2;
         }
-        CHECK(setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
-        CHECK(enter(c), "fmi2EnterInitializationMode");
-        CHECK(exit_init(c), "fmi2ExitInitializationMode");
-        CHECK(do_step(c, 0.0, 0.1, 1), "fmi2DoStep");
-        CHECK(terminate(c), "fmi2Terminate");
-        free_instance(c);
+        CHECK(fmu.setup(c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
+        CHECK(fmu.enter(c), "fmi2EnterInitializationMode");
+        CHECK(fmu.exit_init(c), "fmi2ExitInitializationMode");
+        CHECK(fmu.do_step(c, 0.0, 0.1, 1), "fmi2DoStep");
+        CHECK(fmu.terminate(c), "fmi2Terminate");
+        fmu.free_instance(c);
     }
     printf("%ld cycles\n", cycles);
     return 0;

@@ -22,68 +22,9 @@
  * It goes through fmi2Instantiate, fmi2SetupExperiment, fmi2Enter/ExitInitializationMode,
  * fmi2SetReal/GetReal/GetInteger/SetBoolean, fmi2DoStep, fmi2Terminate and fmi2FreeInstance.
  */
-#include <dlfcn.h>
-#include <stdarg.h>
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
 
-/* the FMI 2.0 types this host needs (fmi2TypesPlatform.h, fmi2FunctionTypes.h) */
-typedef void *fmi2Component;
-typedef void *fmi2ComponentEnvironment;
-typedef unsigned int fmi2ValueReference;
-typedef double fmi2Real;
-typedef int fmi2Integer;
-typedef int fmi2Boolean;
-typedef const char *fmi2String;
-typedef enum { fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal, fmi2Pending } fmi2Status;
-typedef enum { fmi2ModelExchange, fmi2CoSimulation } fmi2Type;
-typedef void (*fmi2CallbackLogger)(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String,
-                                   fmi2String, ...);
-typedef struct {
-    fmi2CallbackLogger logger;
-    void *(*allocateMemory)(size_t, size_t);
-    void (*freeMemory)(void *);
-    void (*stepFinished)(fmi2ComponentEnvironment, fmi2Status);
-    fmi2ComponentEnvironment componentEnvironment;
-} fmi2CallbackFunctions;
-
-typedef fmi2Component (*Instantiate)(fmi2String, fmi2Type, fmi2String, fmi2String,
-                                     const fmi2CallbackFunctions *, fmi2Boolean, fmi2Boolean);
-typedef fmi2Status (*SetupExperiment)(fmi2Component, fmi2Boolean, fmi2Real, fmi2Real, fmi2Boolean,
-                                      fmi2Real);
-typedef fmi2Status (*Simple)(fmi2Component);
-typedef fmi2Status (*SetReal)(fmi2Component, const fmi2ValueReference *, size_t, const fmi2Real *);
-typedef fmi2Status (*GetReal)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Real *);
-typedef fmi2Status (*SetInteger)(fmi2Component, const fmi2ValueReference *, size_t,
-                                 const fmi2Integer *);
-typedef fmi2Status (*SetBoolean)(fmi2Component, const fmi2ValueReference *, size_t,
-                                  const fmi2Boolean *);
-typedef fmi2Status (*GetInteger)(fmi2Component, const fmi2ValueReference *, size_t, fmi2Integer *);
-typedef fmi2Status (*DoStep)(fmi2Component, fmi2Real, fmi2Real, fmi2Boolean);
-typedef void (*FreeInstance)(fmi2Component);
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
-                   fmi2String category, fmi2String message, ...)
-{
-    va_list args;
-    (void)env;
-    fprintf(stderr, "[%s] %s (status %d): ", instance, category, (int)status);
-    va_start(args, message);
-    vfprintf(stderr, message, args);
-    va_end(args);
-    fputc('\n', stderr);
-}
-
-static void *sym(void *lib, const char *name)
-{
-    void *f = dlsym(lib, name);
-    if (!f) {
-        fprintf(stderr, "missing symbol %s: %s\n", name, dlerror());
-        exit(3);
-    }
-    return f;
-}
+#include "fmi2_host.h"
 
 #define MAXV 256
 #define CHECK(call, what)                                             \
@@ -144,36 +85,20 @@ int main(int argc, char **argv)
         }
     }
 
-    void *lib = dlopen(binary, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen %s: %s\n", binary, dlerror());
-        return 3;
-    }
-    Instantiate instantiate = (Instantiate)sym(lib, "fmi2Instantiate");
-    SetupExperiment setup = (SetupExperiment)sym(lib, "fmi2SetupExperiment");
-    Simple enter = (Simple)sym(lib, "fmi2EnterInitializationMode");
-    Simple exit_init = (Simple)sym(lib, "fmi2ExitInitializationMode");
-    Simple terminate = (Simple)sym(lib, "fmi2Terminate");
-    SetReal set_real = (SetReal)sym(lib, "fmi2SetReal");
-    GetReal get_real = (GetReal)sym(lib, "fmi2GetReal");
-    SetInteger set_integer = (SetInteger)sym(lib, "fmi2SetInteger");
-    GetInteger get_integer = (GetInteger)sym(lib, "fmi2GetInteger");
-    SetBoolean set_boolean = (SetBoolean)sym(lib, "fmi2SetBoolean");
-    DoStep do_step = (DoStep)sym(lib, "fmi2DoStep");
-    FreeInstance free_instance = (FreeInstance)sym(lib, "fmi2FreeInstance");
-
+    Fmi2 fmu;
+    load_fmi2(binary, &fmu);
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate(name, fmi2CoSimulation, guid, resources, &cb, 0, 1);
+    fmi2Component c = fmu.instantiate(name, fmi2CoSimulation, guid, resources, &cb, 0, 1);
     if (!c) {
         fprintf(stderr, "fmi2Instantiate failed\n");
         return 2;
     }
-    CHECK(setup(c, 0, t0, 0.0, 0, 0.0), "fmi2SetupExperiment");
-    if (npar) CHECK(set_real(c, par_vr, npar, par_val), "fmi2SetReal (parameters)");
-    if (nipar) CHECK(set_integer(c, ipar_vr, nipar, ipar_val), "fmi2SetInteger (parameters)");
-    if (nbpar) CHECK(set_boolean(c, bpar_vr, nbpar, bpar_val), "fmi2SetBoolean (parameters)");
-    CHECK(enter(c), "fmi2EnterInitializationMode");
-    CHECK(exit_init(c), "fmi2ExitInitializationMode");
+    CHECK(fmu.setup(c, 0, t0, 0.0, 0, 0.0), "fmi2SetupExperiment");
+    if (npar) CHECK(fmu.set_real(c, par_vr, npar, par_val), "fmi2SetReal (parameters)");
+    if (nipar) CHECK(fmu.set_integer(c, ipar_vr, nipar, ipar_val), "fmi2SetInteger (parameters)");
+    if (nbpar) CHECK(fmu.set_boolean(c, bpar_vr, nbpar, bpar_val), "fmi2SetBoolean (parameters)");
+    CHECK(fmu.enter(c), "fmi2EnterInitializationMode");
+    CHECK(fmu.exit_init(c), "fmi2ExitInitializationMode");
     for (k = 0; k < nsteps; k++) {
         double t = t0 + k * h;  /* counted, never accumulated */
         for (i = 0; i < nin; i++) {
@@ -183,18 +108,18 @@ int main(int argc, char **argv)
                 goto done;
             }
         }
-        if (nin) CHECK(set_real(c, in_vr, nin, in_val), "fmi2SetReal");
-        CHECK(do_step(c, t, h, 1), "fmi2DoStep");
-        if (nout) CHECK(get_real(c, out_vr, nout, out_val), "fmi2GetReal");
-        if (niout) CHECK(get_integer(c, iout_vr, niout, iout_val), "fmi2GetInteger");
+        if (nin) CHECK(fmu.set_real(c, in_vr, nin, in_val), "fmi2SetReal");
+        CHECK(fmu.do_step(c, t, h, 1), "fmi2DoStep");
+        if (nout) CHECK(fmu.get_real(c, out_vr, nout, out_val), "fmi2GetReal");
+        if (niout) CHECK(fmu.get_integer(c, iout_vr, niout, iout_val), "fmi2GetInteger");
         printf("%.17g", t0 + (k + 1) * h);
         for (i = 0; i < nout; i++) printf(" %.17g", out_val[i]);
         for (i = 0; i < niout; i++) printf(" %d", iout_val[i]);
         putchar('\n');
     }
-    CHECK(terminate(c), "fmi2Terminate");
+    CHECK(fmu.terminate(c), "fmi2Terminate");
 done:
-    free_instance(c);
+    fmu.free_instance(c);
     fclose(f);
     return rc;
 }
