@@ -329,7 +329,11 @@ def _run_on_dask(tasks, workers, on_row, scheduler=None, no_worker_timeout=60.0,
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                    dashboard_address=None, silence_logs=logging.CRITICAL,
                                    local_directory=str(scratch) if scratch else None)
-            client = Client(cluster)
+            try:
+                client = Client(cluster)
+            except BaseException:
+                cluster.close()
+                raise
     pending = {}
     try:
         window = 2 * max(workers, sum(client.nthreads().values()))

@@ -214,3 +214,38 @@ def test_a_docking_start_on_the_sensors_has_the_swell_a_homing_leaves(start, wav
         assert mean == pytest.approx([over["launcher.current_north"], over["launcher.current_east"],
                                       over["launcher.current_down"]])
         assert mean[0] == pytest.approx(0.2 * math.cos(math.radians(30.0)))
+
+
+def test_every_shipped_spec_passes_the_schema():
+    """campaigns/*.toml and the specs stored beside the shipped results (docs/campaigns), which
+    campaign rerun reads back."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    paths = sorted(root.glob("campaigns/*.toml")) + sorted(root.glob("docs/campaigns/*/spec.toml"))
+    assert len(paths) >= 10
+    for path in paths:
+        assert load_spec(path).system == "docking"
+
+
+def test_a_million_runs_are_drawn_a_few_at_a_time(spec, ssps, tmp_path):
+    """The runner takes tasks from a generator as workers free up: when the first row of a
+    10^6-run campaign is in, no more than two tasks per worker (and the one replacing the
+    finished) have been made."""
+    from auvdock.campaign import _run_on_dask, _tasks
+
+    class Enough(Exception):
+        pass
+
+    made = []
+
+    def counted():
+        for task in _tasks(spec, {k: str(v) for k, v in ssps.items()}, range(10 ** 6), spec.seed, tmp_path):
+            made.append(task["index"])
+            yield task
+
+    def first_row(row):
+        raise Enough
+
+    with pytest.raises(Enough):
+        _run_on_dask(counted(), 1, first_row, scratch=tmp_path / "dask")
+    assert 1 <= len(made) <= 2 * 1 + 1
