@@ -45,6 +45,7 @@ import signal
 import sys
 import tempfile
 import time
+from typing import Iterable, Optional
 import uuid
 import zipfile
 
@@ -55,7 +56,7 @@ from .campaign_spec import (CONTROLLERS, NAVIGATION_MODES, CampaignSpec, canonic
                             with_controller,
                             with_navigation, with_overrides)
 from .exceptions import InputError
-from .safe_io import (RowLog, atomic_output, atomic_write_text, read_row_log, redirected_tempdir,
+from .safe_io import (PathLike, RowLog, atomic_output, atomic_write_text, read_row_log, redirected_tempdir,
                       remove_partials)
 
 __all__ = ["CampaignSpec", "load_spec", "with_navigation", "with_controller", "with_overrides", "draw",
@@ -94,7 +95,7 @@ def _digest_archive(z, h):
         h.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
 
 
-def system_digest(path):
+def system_digest(path: PathLike) -> str:
     """SHA-256 of what a built SSP archive holds, the build's stamps left out.
 
     Each member (an FMU's members in turn) is hashed by name and content; the GUID and
@@ -115,7 +116,7 @@ def _word_values(spec, words):
     return list(d["choice"]) if isinstance(d, dict) else [d]
 
 
-def reachable_ssps(spec):
+def reachable_ssps(spec: CampaignSpec) -> list:
     """Names of the built SSPs the spec's runs can use.
 
     Each combination of the values its word inputs can take (a start, a navigation, a
@@ -143,7 +144,7 @@ def reachable_ssps(spec):
 _REACHABLE = {}
 
 
-def campaign_variables(spec, ssps):
+def campaign_variables(spec: CampaignSpec, ssps: dict) -> dict:
     """{SSP name: its components' variables} of every SSP the spec's runs can use.
 
     Raises InputError if one of them is not in ``ssps`` or is not a readable SSP.
@@ -164,7 +165,7 @@ def _checked_overrides(spec, ssps):
     return resolve_overrides(spec.overrides, campaign_variables(spec, ssps))
 
 
-def read_manifest(folder):
+def read_manifest(folder: PathLike) -> dict:
     """The ``campaign.json`` of a campaign folder; InputError if it is not one."""
     path = Path(folder) / MANIFEST
     try:
@@ -218,7 +219,7 @@ def _worker_systems(scratch):
     return _WORKER
 
 
-def run_task(task):
+def run_task(task: dict) -> dict:
     """Run one campaign task; always returns a row (an exception becomes its ``error``).
 
     ``task`` = dict(system, inputs, seed, index, ssps, scratch, overrides={}, output=None,
@@ -418,7 +419,8 @@ def _checked_workers(workers):
     return workers
 
 
-def run_indices(spec, ssps, indices, seed=None, overrides=None, workers=2):
+def run_indices(spec: CampaignSpec, ssps: dict, indices: Iterable[int], seed: Optional[int] = None,
+                overrides: Optional[dict] = None, workers: int = 2) -> list:
     """Run some of a campaign's runs, each as the campaign would; returns their rows in index order.
 
     Parameters
@@ -448,8 +450,10 @@ def run_indices(spec, ssps, indices, seed=None, overrides=None, workers=2):
     return sorted(rows, key=lambda r: r["index"])
 
 
-def run_campaign(spec, out_dir, ssps, runs=None, workers=2, dask=True, scheduler=None, seed=None,
-                 progress=True, resume=False, force=False, no_worker_timeout=60.0):
+def run_campaign(spec: CampaignSpec, out_dir: PathLike, ssps: dict, runs: Optional[int] = None, workers: int = 2,
+                 dask: bool = True, scheduler: Optional[str] = None, seed: Optional[int] = None,
+                 progress: bool = True, resume: bool = False, force: bool = False,
+                 no_worker_timeout: float = 60.0) -> list:
     """Run a campaign into ``out_dir``, or finish one there; returns the rows in index order.
 
     Parameters
@@ -565,7 +569,7 @@ def _machine():
 
 
 # ---------------------------------------------------------------------------- outputs
-def wilson_interval(k, n, z=1.959963984540054):
+def wilson_interval(k: int, n: int, z: float = 1.959963984540054) -> tuple:
     """Wilson score interval of a proportion k/n (95 % by default): (low, high)."""
     if n == 0:
         return (0.0, 1.0)
@@ -576,7 +580,7 @@ def wilson_interval(k, n, z=1.959963984540054):
     return (max(0.0, mid - half), min(1.0, mid + half))
 
 
-def summarise(rows, csys, meta=None, requested=None):
+def summarise(rows: list, csys: object, meta: Optional[dict] = None, requested: Optional[int] = None) -> dict:
     """Rates with Wilson 95 % intervals and the medians of the row figures.
 
     ``runs`` is the number of rows; with ``requested`` (the runs asked for), ``complete``
@@ -637,7 +641,7 @@ def _write_outputs(rows, out_dir, meta, csys, requested=None, figure=True):
             plot_envelope(rows, tmp, csys)
 
 
-def compare_campaigns(dirs, out_dir):
+def compare_campaigns(dirs: dict, out_dir: PathLike) -> tuple:
     """Side by side: campaigns of one spec (``dirs``: name -> folder, e.g. smc and pid).
 
     Writes ``comparison.md`` (every rate with its Wilson interval, and the medians) and
@@ -670,7 +674,7 @@ def compare_campaigns(dirs, out_dir):
     return md, out_dir / "comparison.png"
 
 
-def read_runs(out_dir):
+def read_runs(out_dir: PathLike) -> list:
     """The rows of a campaign folder's runs.parquet, as a list of dicts in index order."""
     import pyarrow.parquet as pq
     return pq.read_table(Path(out_dir) / "runs.parquet").to_pylist()
@@ -690,7 +694,7 @@ def _campaign_record(campaign_dir):
     raise InputError(f"{campaign_dir}: not a campaign folder (no {MANIFEST} or summary.json)")
 
 
-def stored_ssps(campaign_dir):
+def stored_ssps(campaign_dir: PathLike) -> tuple:
     """(system, {name: SSP path}) recorded by a campaign, with None for the paths if any is gone."""
     return _stored_ssps(_campaign_record(campaign_dir))
 
@@ -702,7 +706,7 @@ def _stored_ssps(meta):
     return meta["system"], ssps
 
 
-def rerun(campaign_dir, index, out_dir, ssps=None):
+def rerun(campaign_dir: PathLike, index: int, out_dir: PathLike, ssps: Optional[dict] = None) -> tuple:
     """Rerun one run of a finished campaign, with its CSV and figures; returns (new row, stored row).
 
     ``ssps`` ({name: path}) replaces the SSPs the campaign recorded, for a campaign whose build is gone.

@@ -32,8 +32,10 @@ from dataclasses import dataclass, field, replace
 import hashlib
 import json
 import math
+import os
 from pathlib import Path
 import tomllib
+from typing import Optional, Union
 
 import numpy as np
 
@@ -148,7 +150,7 @@ def _check_overrides(where, overrides):
                              f"true/false")
 
 
-def parse_spec(text, where="spec", systems=None):
+def parse_spec(text: str, where: str = "spec", systems: Optional[dict] = None) -> CampaignSpec:
     """Check a spec's TOML text against the schema; returns a :class:`CampaignSpec`.
 
     Parameters
@@ -206,21 +208,21 @@ def parse_spec(text, where="spec", systems=None):
                         text=text, overrides=dict(overrides))
 
 
-def check_runs(what, runs):
+def check_runs(what: str, runs: object) -> int:
     """``runs`` if it is an integer from 1 to :data:`MAX_RUNS`, else InputError naming ``what``."""
     if isinstance(runs, bool) or not isinstance(runs, int) or not 1 <= runs <= MAX_RUNS:
         raise InputError(f"{what}: {runs!r} is not an integer from 1 to {MAX_RUNS}")
     return runs
 
 
-def check_seed(what, seed):
+def check_seed(what: str, seed: object) -> int:
     """``seed`` if it is an integer >= 0 (numpy's seed sequences take no negative), else InputError."""
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(f"{what}: {seed!r} is not an integer >= 0")
     return seed
 
 
-def load_spec(path, systems=None):
+def load_spec(path: Union[str, os.PathLike], systems: Optional[dict] = None) -> CampaignSpec:
     """Read and check a campaign spec (TOML file); see :func:`parse_spec`."""
     try:
         text = Path(path).read_text()
@@ -229,7 +231,7 @@ def load_spec(path, systems=None):
     return parse_spec(text, str(path), systems)
 
 
-def canonical_form(spec):
+def canonical_form(spec: CampaignSpec) -> dict:
     """The spec as data, free of its layout, its comments and its name (which no run reads): the
     inputs in their order (which the draws follow), the overrides sorted by key."""
     return {"campaign": {"system": spec.system, "runs": spec.runs, "seed": spec.seed},
@@ -237,13 +239,13 @@ def canonical_form(spec):
             "overrides": dict(sorted((spec.overrides or {}).items()))}
 
 
-def spec_digest(spec):
+def spec_digest(spec: CampaignSpec) -> str:
     """SHA-256 of :func:`canonical_form` as compact JSON."""
     text = json.dumps(canonical_form(spec), separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def spec_differences(old, new):
+def spec_differences(old: dict, new: dict) -> list:
     """What differs between two :func:`canonical_form` of a spec, as "[table] key" phrases."""
     out = [f"[campaign] {k}" for k in old["campaign"] if old["campaign"][k] != new["campaign"].get(k)]
     a, b = dict(map(tuple, old["inputs"])), dict(map(tuple, new["inputs"]))
@@ -277,7 +279,7 @@ def _with_inputs(spec, added, lines):
     return replace(spec, inputs=inputs, text=_amended_table(spec.text, "inputs", added, lines))
 
 
-def with_navigation(spec, mode):
+def with_navigation(spec: CampaignSpec, mode: str) -> CampaignSpec:
     """The spec with every run flown on ``mode`` navigation: ``perfect`` (the truth fed to the
     controller) or ``sensors`` (the Navigation FMU, its noise seeded per run by the added
     input ``navigation_seed``)."""
@@ -291,7 +293,7 @@ def with_navigation(spec, mode):
     return _with_inputs(spec, added, lines)
 
 
-def with_controller(spec, controller):
+def with_controller(spec: CampaignSpec, controller: str) -> CampaignSpec:
     """The spec with every run flown by ``controller``: ``smc`` or ``pid`` (the baseline)."""
     if controller not in CONTROLLERS:
         raise InputError(f"controller must be one of {CONTROLLERS}, not {controller!r}")
@@ -299,7 +301,7 @@ def with_controller(spec, controller):
                         [f'controller = "{controller}"                       # auvdock campaign --controller'])
 
 
-def with_overrides(spec, overrides):
+def with_overrides(spec: CampaignSpec, overrides: dict) -> CampaignSpec:
     """The spec with ``overrides`` ("instance.variable" -> value) applied to every run, on top of
     its own ``[overrides]``; its text amended so that ``campaign rerun`` repeats them."""
     if not overrides:
@@ -310,7 +312,7 @@ def with_overrides(spec, overrides):
                    text=_amended_table(spec.text, "overrides", overrides, lines))
 
 
-def draw(inputs, seed, index):
+def draw(inputs: dict, seed: int, index: int) -> dict:
     """The inputs of run ``index``: one draw per input, in order, from rng([seed, index])."""
     rng = np.random.default_rng([int(seed), int(index)])
     out = {}

@@ -16,6 +16,7 @@ import shutil
 import signal
 import sys
 import threading
+from typing import Optional
 
 from .exceptions import InputError, unknown_name
 
@@ -575,7 +576,7 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
-def console():
+def console() -> None:
     """The ``auvdock`` console script and ``python -m auvdock``: :func:`main`, with SIGTERM taken
     as an interrupt (a campaign then keeps its rows, as on Ctrl-C)."""
     signal.signal(signal.SIGTERM, _interrupt)
@@ -681,7 +682,7 @@ def _parser():
     return ap
 
 
-def main(argv=None):
+def main(argv: Optional[list] = None) -> int:
     """Run the command line; returns the exit code (2 for bad input, with one line on stderr)."""
     from .exceptions import SspError
     args = _parser().parse_args(argv)

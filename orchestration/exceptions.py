@@ -1,5 +1,6 @@
 # exceptions.py - the master's error types
 """Errors raised by the co-simulation master, the SSP reader, and for bad input."""
+from typing import Iterable
 
 __all__ = ["CosimError", "SspError", "WiringError", "InputError", "unknown_name"]
 
@@ -42,7 +43,7 @@ class InputError(ValueError):
     """
 
 
-def unknown_name(lacks, name, known):
+def unknown_name(lacks: str, name: object, known: Iterable) -> InputError:
     """InputError for ``name``, which is not one of ``known``: the nearest known name is suggested.
 
     Parameters

@@ -27,6 +27,7 @@ import os
 from pathlib import Path
 import struct
 import tempfile
+from typing import Union
 import zipfile
 
 __all__ = ["patched_binary", "patch_fmu", "exit_destructor_state", "LINUX_BINARY"]
@@ -60,7 +61,7 @@ def _symbol_offset(data, name):
     return None
 
 
-def exit_destructor_state(data):
+def exit_destructor_state(data: bytes) -> str:
     """'patched', 'unpatched' (the double release is there) or 'unknown' (another binary)."""
     at = _symbol_offset(data, SYMBOL)
     if at is None:
@@ -71,7 +72,7 @@ def exit_destructor_state(data):
     return "unpatched" if body[0] == JMP_REL32 else "unknown"
 
 
-def patched_binary(data):
+def patched_binary(data: bytes) -> bytes:
     """The bytes of a pythonfmu FMU binary with ``onLibraryUnload`` made a plain return.
 
     Returns ``data`` unchanged if it is patched already or is not the binary described in
@@ -84,7 +85,7 @@ def patched_binary(data):
     return data[:at] + bytes([RET, INT3, INT3, INT3, INT3]) + data[at + 5:]
 
 
-def patch_fmu(fmu_path):
+def patch_fmu(fmu_path: Union[str, os.PathLike]) -> bool:
     """Patch the Linux binary of the FMU at ``fmu_path`` in place; returns whether it is now safe.
 
     The archive is rewritten beside itself and renamed over it, every other member as it was.

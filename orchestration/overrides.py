@@ -14,10 +14,12 @@ has the variable's declared type and lies within its declared min and max:
 Values come typed from a TOML spec, or as text from ``--set INSTANCE.VAR=VALUE``.
 """
 import math
+import os
 from pathlib import Path
 import re
 import tempfile
 import zipfile
+from typing import Union
 import zlib
 
 from .exceptions import InputError, SspError, unknown_name
@@ -29,7 +31,7 @@ _INTEGER = re.compile(r"[+-]?\d+")
 READ_ERRORS = (SspError, zipfile.BadZipFile, zlib.error, OSError, EOFError, ValueError, SyntaxError, KeyError)
 
 
-def split_assignment(text):
+def split_assignment(text: str) -> tuple:
     """``"instance.variable=value"`` -> (key, value text); InputError unless it has that shape."""
     key, sep, value = str(text).partition("=")
     instance, dot, variable = key.strip().partition(".")
@@ -56,7 +58,7 @@ def _from_text(key, typ, text):
     return text
 
 
-def typed_value(key, variable, value):
+def typed_value(key: str, variable: object, value: object) -> object:
     """``value`` for the fmpy ModelVariable ``variable``, of its declared type and in its range.
 
     ``value`` is text (from the command line) or a Python bool, int or float (from TOML).
@@ -88,7 +90,7 @@ def typed_value(key, variable, value):
     return value
 
 
-def system_variables(ssp_path):
+def system_variables(ssp_path: Union[str, os.PathLike]) -> dict:
     """{component: {variable name: fmpy ModelVariable}} of the SSP archive or folder at ``ssp_path``.
 
     Raises
@@ -115,7 +117,7 @@ def system_variables(ssp_path):
     return out
 
 
-def resolve_overrides(overrides, systems):
+def resolve_overrides(overrides: dict, systems: dict) -> dict:
     """``overrides`` ({"instance.variable": value}) typed and checked in each of ``systems``.
 
     Parameters

@@ -19,12 +19,14 @@ import os
 from pathlib import Path
 import shutil
 import tempfile
+from typing import Iterable, Iterator, Optional, Union
 
 import numpy as np
 
 __all__ = ["atomic_output", "atomic_write_text", "remove_partials", "RowLog", "read_row_log",
            "Staging", "redirected_tempdir"]
 
+PathLike = Union[str, os.PathLike]
 PARTIAL = ".partial"     # the mark of a temporary file that atomic_output has not yet renamed
 
 
@@ -37,7 +39,7 @@ def _fsync_dir(folder):
 
 
 @contextmanager
-def atomic_output(path):
+def atomic_output(path: PathLike) -> Iterator[Path]:
     """Yield a temporary path to write ``path`` through: renamed over it on success, removed on error.
 
     The temporary file is in the same folder (a rename does not cross file systems) and
@@ -60,14 +62,14 @@ def atomic_output(path):
         raise
 
 
-def atomic_write_text(path, text):
+def atomic_write_text(path: PathLike, text: str) -> Path:
     """Write ``text`` to ``path`` atomically (see :func:`atomic_output`)."""
     with atomic_output(path) as tmp:
         tmp.write_text(text)
     return Path(path)
 
 
-def remove_partials(folder):
+def remove_partials(folder: PathLike) -> None:
     """Remove the temporary files an interrupted :func:`atomic_output` left in ``folder``."""
     for p in Path(folder).glob(f".*{PARTIAL}*"):
         p.unlink(missing_ok=True)
@@ -89,7 +91,7 @@ class RowLog:
     before the first new row is appended.
     """
 
-    def __init__(self, path):
+    def __init__(self, path: PathLike):
         self.path = Path(path)
         if self.path.exists():
             data = self.path.read_bytes()
@@ -99,13 +101,13 @@ class RowLog:
                     f.truncate(end)
         self._file = open(self.path, "a", encoding="utf-8")
 
-    def append(self, row):
+    def append(self, row: dict) -> None:
         """Append one row (a dict of numbers, strings, booleans and lists) and make it durable."""
         self._file.write(json.dumps(row, default=_plain) + "\n")
         self._file.flush()
         os.fsync(self._file.fileno())
 
-    def close(self):
+    def close(self) -> None:
         """Close the file."""
         self._file.close()
 
@@ -116,7 +118,7 @@ class RowLog:
         self.close()
 
 
-def read_row_log(path, key="index"):
+def read_row_log(path: PathLike, key: str = "index") -> dict:
     """The rows of a :class:`RowLog` file: {row[key]: row}, the last row of a key winning.
 
     A last line without its newline is a row that was being written when the process
@@ -136,7 +138,7 @@ def read_row_log(path, key="index"):
     return rows
 
 
-def rows_equal(a, b, ignore=()):
+def rows_equal(a: dict, b: dict, ignore: Iterable[str] = ()) -> bool:
     """Whether two rows hold the same values (NaN equal to NaN), apart from the ``ignore`` keys."""
     keys = (set(a) | set(b)) - set(ignore)
 
@@ -152,14 +154,14 @@ class Staging:
     and removes the staging folder; :meth:`discard` removes it with all it holds.
     """
 
-    def __init__(self, out_dir):
+    def __init__(self, out_dir: PathLike):
         self.out_dir = Path(out_dir)
         self.out_dir.parent.mkdir(parents=True, exist_ok=True)
         # absolute: FMU resource locations are file URIs
         self.path = Path(tempfile.mkdtemp(prefix=f".{self.out_dir.name}.staging-",
                                           dir=self.out_dir.parent.resolve()))
 
-    def commit(self, into=None):
+    def commit(self, into: Optional[PathLike] = None) -> list:
         """Move the staged entries into ``into`` (default ``out_dir``); returns their new paths."""
         into = Path(into or self.out_dir)
         into.mkdir(parents=True, exist_ok=True)
@@ -173,13 +175,13 @@ class Staging:
         self.discard()
         return moved
 
-    def discard(self):
+    def discard(self) -> None:
         """Remove the staging folder and what is left in it."""
         shutil.rmtree(self.path, ignore_errors=True)
 
 
 @contextmanager
-def redirected_tempdir(folder):
+def redirected_tempdir(folder: PathLike) -> Iterator[Path]:
     """Point :mod:`tempfile` at ``folder`` (created) while the block runs, then back."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
