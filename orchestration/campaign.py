@@ -467,7 +467,7 @@ def run_campaign(spec: CampaignSpec, out_dir: PathLike, ssps: dict, runs: Option
     workers : int
         Worker processes of the LocalCluster (>= 1).
     dask : bool
-        Kept for callers of the time of a process-pool default: every campaign runs on Dask.
+        Ignored (every campaign runs on Dask); accepted for the callers that ask for it.
     scheduler : str, optional
         Run on the Dask scheduler at this address instead of a LocalCluster.
     resume : bool
