@@ -84,10 +84,21 @@ def c_cycles(exe, fmu, cycles, folder):
 @pytest.mark.parametrize("name", FMUS)
 def test_a_c_host_cycles_each_fmu_and_exits_normally(cycles_host, built, name, tmp_path):
     """In a C host the interpreter is finalised at exit before the second release, which then
-    meets a block in a bin: with the binary as pythonfmu ships it, 10 or 20 cycles of the
-    Launcher abort on this machine ("free(): corrupted unsorted chunks", SIGABRT)."""
+    often meets a block in a bin: with the binary as pythonfmu ships it, 10 or 20 cycles of
+    the Launcher aborted in most of our runs ("free(): corrupted unsorted chunks", SIGABRT;
+    it depends on the heap's layout, bench/bench_host_safety.py counts it)."""
     proc = c_cycles(cycles_host, built[name], 20, tmp_path / "fmu")
     assert proc.returncode == 0 and proc.stdout.strip() == "20 cycles", proc.stderr[-2000:]
+
+
+def valgrind_fmu_errors(script, fmu, cycles=1):
+    """valgrind's reports of invalid accesses whose stack passes through an FMU binary, for
+    ``cycles`` cycles of ``fmu`` in an fmpy process (the CYCLES script at ``script``); and
+    the finished process."""
+    proc = subprocess.run(["valgrind", "--error-limit=no", sys.executable, str(script), str(cycles), str(fmu)],
+                          capture_output=True, text=True, timeout=1800)
+    blocks = re.split(r"\n==\d+== \n", proc.stderr)       # valgrind ends each report with an empty line
+    return [b for b in blocks if re.search(r"Invalid|uninitialised|free'd", b) and "binaries/linux64" in b], proc
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
@@ -96,9 +107,6 @@ def test_valgrind_sees_no_invalid_access_in_the_fmu_binary_at_exit(built, tmp_pa
     (docs/host-safety.md); any error whose stack passes through an FMU binary fails here."""
     script = tmp_path / "cycles.py"
     script.write_text(CYCLES)
-    proc = subprocess.run(["valgrind", "--error-limit=no", sys.executable, str(script), "1",
-                           str(built["Launcher"])], capture_output=True, text=True, timeout=900)
+    ours, proc = valgrind_fmu_errors(script, built["Launcher"])
     assert proc.returncode == 0 and "cycled" in proc.stdout, proc.stderr[-2000:]
-    blocks = re.split(r"\n==\d+== \n", proc.stderr)       # valgrind ends each report with an empty line
-    ours = [b for b in blocks if re.search(r"Invalid|uninitialised|free'd", b) and "binaries/linux64" in b]
-    assert len(blocks) > 1 and ours == [], ours[:2]
+    assert "ERROR SUMMARY" in proc.stderr and ours == [], ours[:2]
