@@ -44,6 +44,7 @@ import shutil
 import signal
 import sys
 import tempfile
+import threading
 import time
 from typing import Iterable, Optional
 import uuid
@@ -206,6 +207,7 @@ def _claim(out_dir, force):
 
 # ---------------------------------------------------------------------------- one run
 _WORKER = {}     # per worker process: its folder under the campaign's scratch, and the SSPs read there
+_WORKER_LOCK = threading.Lock()
 
 
 def _worker_systems(scratch):
@@ -239,9 +241,10 @@ def run_task(task: dict) -> dict:
             csys = CAMPAIGN_SYSTEMS[task["system"]]
             cfg = csys.configure(sample)
             ssp = task["ssps"][cfg.ssp]
-            if ssp not in worker["systems"]:
-                into = worker["folder"] / f"ssp-{len(worker['systems'])}"
-                worker["systems"][ssp] = read_ssp(unpack_ssp(ssp, into=into))
+            with _WORKER_LOCK:         # a worker of several threads extracts each SSP once
+                if ssp not in worker["systems"]:
+                    into = worker["folder"] / f"ssp-{len(worker['systems'])}"
+                    worker["systems"][ssp] = read_ssp(unpack_ssp(ssp, into=into))
             settings = SimulationSettings(stop_time=cfg.stop_time,
                                           parameters={**cfg.overrides, **task.get("overrides", {})},
                                           stop_when=cfg.stop_when, stop_delay=cfg.stop_delay,
