@@ -23,8 +23,8 @@ from typing import Iterable, Iterator, Optional, Union
 
 import numpy as np
 
-__all__ = ["atomic_output", "atomic_write_text", "remove_partials", "RowLog", "read_row_log",
-           "Staging", "redirected_tempdir"]
+__all__ = ["atomic_output", "atomic_write_text", "remove_partials", "RowLog", "read_row_log", "rows_equal",
+           "Staging", "redirected_tempdir", "PathLike"]
 
 PathLike = Union[str, os.PathLike]
 PARTIAL = ".partial"     # the mark of a temporary file that atomic_output has not yet renamed
