@@ -106,19 +106,12 @@ def docking_campaign_pair(built, tmp_path_factory, spec, overrides):
     return rows
 
 
-# pythonfmu 0.7.0's binary reads freed memory in its exit-time destructor
-# (finalizePythonInterpreter, see auvdock.cli.console); depending on the heap
-# layout a process that loaded our FMUs can abort after its work is done.
-# Once pytest has reported, leave without running the exit handlers.
-def pytest_sessionfinish(session, exitstatus):
-    session.config._auvdock_exitstatus = int(exitstatus)
-
-
-def pytest_unconfigure(config):
-    import os
-    import sys
-    status = getattr(config, "_auvdock_exitstatus", None)
-    if status is not None:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
+def compiled_c_host(source, folder):
+    """A C host of tests/c_host/ (``source``) compiled with gcc into ``folder``: the executable."""
+    import shutil
+    import subprocess
+    gcc = shutil.which("gcc")
+    assert gcc, f"gcc is needed to build the C host ({source})"
+    exe = Path(folder) / Path(source).stem
+    subprocess.run([gcc, "-O1", "-Wall", "-o", str(exe), str(source), "-ldl"], check=True)
+    return exe

@@ -46,7 +46,9 @@ def local_run(spec, ssps, tmp_path_factory):
 
 
 def _comparable(row):
-    return {k: v for k, v in row.items() if k != "wall_time_s"}
+    # NaN (a figure a run without capture has not) as None, so that equal rows compare equal
+    return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()
+            if k != "wall_time_s"}
 
 
 def test_draws_are_reproducible_per_index_and_follow_the_spec(spec):
@@ -62,11 +64,11 @@ def test_draws_are_reproducible_per_index_and_follow_the_spec(spec):
 
 def test_bad_spec_names_the_input(tmp_path):
     path = tmp_path / "bad.toml"
-    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\nx = {uniform = [1.0]}\n')
-    with pytest.raises(ValueError, match="'x'"):
+    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ncurrent_speed = {uniform = [1.0]}\n')
+    with pytest.raises(ValueError, match="current_speed uniform"):
         load_spec(path)
-    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ny = {ref = "z"}\n')
-    with pytest.raises(ValueError, match="ref 'z'"):
+    path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ndrift_speed = {ref = "current_speed"}\n')
+    with pytest.raises(ValueError, match="ref 'current_speed'"):
         load_spec(path)
 
 
@@ -130,9 +132,10 @@ def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
     # exit status 0 only if the rerun reproduces the stored row
     assert main(["campaign", "rerun", str(tmp_path / "c"), "0", "--out", str(tmp_path / "r")]) == 0
     # a shipped campaign (docs/campaigns) no longer has the build it recorded: --build stands in
-    meta = json.loads((tmp_path / "c" / "summary.json").read_text())
-    meta["ssps"] = "built by auvdock build"
-    (tmp_path / "c" / "summary.json").write_text(json.dumps(meta))
+    for record in ("summary.json", "campaign.json"):
+        meta = json.loads((tmp_path / "c" / record).read_text())
+        meta["ssps"] = "built by auvdock build"
+        (tmp_path / "c" / record).write_text(json.dumps(meta))
     with pytest.raises(FileNotFoundError, match="SSPs"):
         rerun(tmp_path / "c", 1, tmp_path / "r1")
     assert main(["campaign", "rerun", str(tmp_path / "c"), "1", "--out", str(tmp_path / "r1"),
@@ -211,3 +214,38 @@ def test_a_docking_start_on_the_sensors_has_the_swell_a_homing_leaves(start, wav
         assert mean == pytest.approx([over["launcher.current_north"], over["launcher.current_east"],
                                       over["launcher.current_down"]])
         assert mean[0] == pytest.approx(0.2 * math.cos(math.radians(30.0)))
+
+
+def test_every_shipped_spec_passes_the_schema():
+    """campaigns/*.toml and the specs stored beside the shipped results (docs/campaigns), which
+    campaign rerun reads back."""
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[1]
+    paths = sorted(root.glob("campaigns/*.toml")) + sorted(root.glob("docs/campaigns/*/spec.toml"))
+    assert len(paths) >= 10
+    for path in paths:
+        assert load_spec(path).system == "docking"
+
+
+def test_a_million_runs_are_drawn_a_few_at_a_time(spec, ssps, tmp_path):
+    """The runner takes tasks from a generator as workers free up: when the first row of a
+    10^6-run campaign is in, no more than two tasks per worker (and the one replacing the
+    finished) have been made."""
+    from auvdock.campaign import _run_on_dask, _tasks
+
+    class Enough(Exception):
+        pass
+
+    made = []
+
+    def counted():
+        for task in _tasks(spec, {k: str(v) for k, v in ssps.items()}, range(10 ** 6), spec.seed, tmp_path):
+            made.append(task["index"])
+            yield task
+
+    def first_row(row):
+        raise Enough
+
+    with pytest.raises(Enough):
+        _run_on_dask(counted(), 1, first_row, scratch=tmp_path / "dask")
+    assert 1 <= len(made) <= 2 * 1 + 1
