@@ -61,7 +61,7 @@ from .safe_io import (PathLike, RowLog, atomic_output, atomic_write_text, read_r
                       remove_partials)
 
 __all__ = ["CampaignSpec", "load_spec", "with_navigation", "with_controller", "with_overrides", "draw",
-           "run_campaign", "run_indices", "run_task", "wilson_interval", "summarise", "read_runs", "rerun",
+           "run_campaign", "run_indices", "run_task", "wilson_interval", "summarise", "read_runs", "stored_runs", "rerun",
            "stored_ssps", "compare_campaigns", "campaign_variables", "system_digest", "read_manifest",
            "NoWorkersError", "NAVIGATION_MODES", "CONTROLLERS", "MANIFEST", "ROW_LOG", "OUTPUTS"]
 
@@ -683,6 +683,38 @@ def read_runs(out_dir: PathLike) -> list:
     return pq.read_table(Path(out_dir) / "runs.parquet").to_pylist()
 
 
+def stored_runs(campaign_dir: PathLike) -> tuple:
+    """(run count, {index: row}) of what a campaign folder kept of its runs.
+
+    A campaign's own folder has every row (runs.parquet); a shipped one keeps
+    only its summary and the rows of its failures (failures.csv), so a run
+    without a stored row can still be rerun, from the spec, seed and index
+    that drew it, but not compared.
+    """
+    campaign_dir = Path(campaign_dir)
+    count = int(_campaign_record(campaign_dir)["runs"])
+    if (campaign_dir / "runs.parquet").exists():
+        return count, {int(r["index"]): r for r in read_runs(campaign_dir)}
+    failures = campaign_dir / "failures.csv"
+    if not failures.exists():
+        return count, {}
+    import csv
+    with failures.open(newline="") as f:
+        return count, {int(r["index"]): {k: _csv_value(v) for k, v in r.items()} for r in csv.DictReader(f)}
+
+
+def _csv_value(text):
+    """A failures.csv cell as the row held it: bool, int, float, '' for None, or the text."""
+    if text in ("True", "False"):
+        return text == "True"
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return None if text == "" else text
+
+
 def _campaign_record(campaign_dir):
     """What a campaign folder recorded of its runs: its manifest, or the summary.json of a
     campaign from before manifests (the shipped ones)."""
@@ -721,7 +753,7 @@ def rerun(campaign_dir: PathLike, index: int, out_dir: PathLike, ssps: Optional[
     if ssps is None:
         raise FileNotFoundError(f"{campaign_dir}: the SSPs this campaign recorded are gone; pass ssps")
     spec = parse_spec((campaign_dir / SPEC_COPY).read_text(), str(campaign_dir / SPEC_COPY))
-    stored = next((r for r in read_runs(campaign_dir) if r["index"] == int(index)), None)
+    stored = stored_runs(campaign_dir)[1].get(int(index))
     ssps = {k: str(Path(v).resolve()) for k, v in ssps.items()}
     out_dir.mkdir(parents=True, exist_ok=True)
     # in a fresh worker process like the campaign's, so the row is bit for bit the same

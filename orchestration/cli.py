@@ -357,7 +357,7 @@ def _campaign_resume(args):
 
 
 def _campaign_rerun(args):
-    from .campaign import read_runs, rerun, stored_ssps
+    from .campaign import rerun, stored_runs, stored_ssps
     from .safe_io import Staging
     if len(args.target) != 3:
         raise InputError("campaign rerun: give DIR INDEX (and --out D)")
@@ -370,12 +370,12 @@ def _campaign_rerun(args):
         raise InputError(f"campaign rerun INDEX {text!r}: not an integer") from None
     system, ssps = stored_ssps(folder)
     try:
-        indices = [r["index"] for r in read_runs(folder)]
-    except OSError as exc:
-        raise InputError(f"campaign rerun {folder}: no readable runs.parquet ({exc})") from None
-    if index not in indices:
+        count, _ = stored_runs(folder)
+    except (OSError, KeyError, ValueError) as exc:
+        raise InputError(f"campaign rerun {folder}: no readable record of its runs ({exc})") from None
+    if not 0 <= index < count:
         raise InputError(f"campaign rerun INDEX {index}: {folder} has no such run "
-                         f"({len(indices)} runs, {min(indices, default=0)}..{max(indices, default=-1)})")
+                         f"({count} runs, 0..{count - 1})")
     if not args.out:
         raise InputError("campaign rerun: --out D is needed (the run's CSV and figures)")
     out = Path(args.out)
@@ -395,6 +395,9 @@ def _campaign_rerun(args):
         row.get(k) == stored.get(k) or _both_nan(row.get(k), stored.get(k))
         for k in stored if k not in ("wall_time_s", "figures"))
     print(json.dumps(row, indent=2, default=str))
+    if stored is None:
+        print(f"wrote {out}; {folder} keeps no row of run {index} to compare it with", file=sys.stderr)
+        return 0
     print(f"wrote {out}; the row {'reproduces' if same else 'DIFFERS FROM'} the stored one", file=sys.stderr)
     return 0 if same else 1
 

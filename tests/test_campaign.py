@@ -140,6 +140,17 @@ def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
         rerun(tmp_path / "c", 1, tmp_path / "r1")
     assert main(["campaign", "rerun", str(tmp_path / "c"), "1", "--out", str(tmp_path / "r1"),
                  "--build", build]) == 0
+    # nor its rows (docs/campaigns keeps summaries): the run is drawn again from its spec and index
+    rows = read_runs(tmp_path / "c")
+    (tmp_path / "c" / "runs.parquet").unlink()
+    capsys.readouterr()
+    assert main(["campaign", "rerun", str(tmp_path / "c"), "1", "--out", str(tmp_path / "r2"),
+                 "--build", build]) == 0
+    assert "keeps no row of run 1" in capsys.readouterr().err
+    again = json.loads((tmp_path / "r2" / "row.json").read_text())
+    assert again["nose_miss"] == rows[1]["nose_miss"]
+    assert main(["campaign", "rerun", str(tmp_path / "c"), "2", "--out", str(tmp_path / "r3"),
+                 "--build", build]) == 2       # 2 runs: 0 and 1
 
 
 def test_command_line_set_reaches_every_run_and_its_rerun(built, local_run, tmp_path):
