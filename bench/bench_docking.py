@@ -31,7 +31,7 @@ def in_process(system, seconds, h=0.1):
     for k in range(round(seconds / h)):
         t = k * h
         launcher = LauncherState(docking_point(motion, t), docking_velocity(motion, t), motion.psi)
-        ref = guidance.reference(x[:12], launcher, h, current)
+        ref = guidance.step(x[:12], launcher, h, current).reference
         new_cmd, _ = ctrl.update(x[:12], ref, h, current)
         x = integrate_fixed(state_derivative, t, x, h, DEFAULT_SUB_STEP, np.r_[cmd, current], model)
         cmd, current = new_cmd, water_velocity(field, t + h, *x[6:9])

@@ -55,25 +55,23 @@ def predictions():
                                               2.0 * math.sin(math.radians(200)), 0.0], 0.0)}
     for name, (phase, pos, vel, x0) in cases.items():
         times = []
+        v = np.asarray(vel, float)
+        speed = float(np.linalg.norm(v))
+        # the measured state flying at vel: body surge, pitched and turned onto it
+        y = np.r_[speed, np.zeros(5), pos, 0.0, -math.asin(v[2] / speed), math.atan2(v[1], v[0])]
+        current = np.array([0.0, -0.2, -0.2])
         for _ in range(5):
             g = DockingGuidance(GuidanceParams(u_dock=2.2, slice_work=10 ** 9), phase)
             lm = LauncherMotion(X0=x0, Z0=10.0, vy=0.2)
-            for t in (0.0, 0.1):                       # the heave's mean takes two samples
-                L = LauncherState(docking_point(lm, t), docking_velocity(lm, t), 0.0)
-                g._observe(L, 0.1)
-            g._current = np.array([0.0, -0.2, -0.2])
+            launcher = [LauncherState(docking_point(lm, t), docking_velocity(lm, t), 0.0) for t in (0.0, 0.1)]
+            g.step(y, launcher[0], 0.1, current)       # the heave's mean takes two samples
             start = time.perf_counter()
-            if phase == Phase.STAGE1:
-                g._enter_stage1(np.array(pos), np.array(vel), L)
-            else:
-                g._start_plan(np.array(pos), np.array(vel) / 2.0, L, g.p.run_in_offset, g.p.u_home,
-                              ("line", np.array(pos), np.array(vel) / 2.0, g.p.u_home, False),
-                              lead=g.p.plan_lead)
+            g.step(y, launcher[1], 0.1, current)       # judges and plans, the whole plan at once
             g.finish_planning()
             times.append(time.perf_counter() - start)
         iterations = (g.log.replans or [None])[-1]
         out[name] = {"median_ms": 1e3 * statistics.median(times), "worst_ms": 1e3 * max(times),
-                     "length_m": g.follower.path.length, "iterations": iterations}
+                     "length_m": g.state.follower.path.length, "iterations": iterations}
         print(f"{name:>30}: median {out[name]['median_ms']:6.1f} ms, worst {out[name]['worst_ms']:6.1f} ms "
               f"over 5 runs (path {out[name]['length_m']:.1f} m)")
     return out

@@ -1,5 +1,4 @@
-"""An approach settled on the docking axis flies faster dive poles (issue 10 C, fix 14), through
-the FMUs.
+"""An approach settled on the docking axis flies faster dive poles, through the FMUs.
 
 A homing arrives on the docking axis with its errors small; what it then misses
 by is the swell's residual, which the dive mode's sliding poles (-0.35 to -0.45

@@ -1,4 +1,4 @@
-"""Terminal pursuit (issue 10 C, ninth pass), through the FMUs, judged by the launcher.
+"""Terminal pursuit, through the FMUs, judged by the launcher, and as geometry.
 
 A docking start 10 m in front with its heading 13-19 deg off the axis turns in
 on the stage-1 path, and the position loops' sliding dynamics (poles -0.35 to
@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
+from auvdock_guidance.geometry import LauncherState, Situation, axis_reference, terminal_pursuit
+from auvdock_guidance.parameters import GuidanceParams
 from conftest import docking_campaign_pair
 
 SPEC = """
@@ -60,14 +61,14 @@ def test_pursuit_blends_the_reference_toward_the_line_of_sight():
     is (1 - w) of the axis's, and its heading is turned from the axis toward the line of sight
     to the docking point; at or below t_go (w = 0), and off (T = 0), the axis is handed on."""
     launcher = LauncherState(np.array([10.0, 0.0, 10.0]), np.zeros(3), 0.0)
+    s = Situation(launcher, z_mean=10.0, t_go=2.0, u_dock=2.0)
     pos = np.array([0.0, 0.3, 10.0])
     los = math.atan2(-0.3, 10.0)
     for T, w in ((0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (4.0, 0.5), (8.0, 0.75), (math.inf, 1.0)):
-        g = DockingGuidance(GuidanceParams(pursuit_time=T), Phase.STAGE2)
-        g._t_go = 2.0
-        axis = g._axis_reference(launcher, 2.0)
+        p = GuidanceParams(pursuit_time=T)
+        axis = axis_reference(p, s, 2.0)             # stage 2's own reference
         assert axis.point == (10.0, 0.0, 10.0) and axis.psi == 0.0
-        ref = g._fly(pos, 2.0, launcher)[0]
+        ref = terminal_pursuit(p, s, axis, pos)
         ey = -math.sin(ref.psi) * (pos[0] - ref.point[0]) + math.cos(ref.psi) * (pos[1] - ref.point[1])
         assert ey == pytest.approx((1.0 - w) * 0.3 * math.cos(ref.psi), abs=1e-12), (T, ey)
         assert ref.point[2] == pos[2] and ref.gamma == pytest.approx(0.0, abs=1e-12)

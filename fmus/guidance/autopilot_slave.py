@@ -17,6 +17,7 @@ from pythonfmu.enums import Fmi2Status
 from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_fmu_base.signals import RIGID_BODY_STATES, SIGNAL_UNITS, phase_legend
 from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
+from auvdock_guidance.guidance_state import ApproachContext
 from auvdock_guidance.reference import LineReference
 from auvdock_guidance.resumable_slsqp import SLICEABLE
 
@@ -180,8 +181,9 @@ class AutopilotSlave(CheckedSlave):
         """The control law, from the parameters (at initialisation); raise ValueError for bad ones."""
         raise NotImplementedError
 
-    def control(self, y, ref, h, current, current_rate):
-        """Commands [n, delta_r, delta_sp, delta_ss] for the measured state and the reference."""
+    def control(self, y, ref, h, current, current_rate, context):
+        """Commands [n, delta_r, delta_sp, delta_ss] for the measured state and the reference;
+        ``context`` (an ApproachContext) is what the guidance tells of the approach."""
         raise NotImplementedError
 
     def initial_commands(self):
@@ -194,17 +196,21 @@ class AutopilotSlave(CheckedSlave):
         the control law has no such model."""
         return 0.0
 
+    def guidance_params(self):
+        """The guidance's constants from the parameters (the trim angle of attack from the
+        control law, which :meth:`initialize` makes first)."""
+        return replace(GuidanceParams(), slice_work=int(self.slice_work),
+                       stage1_maxiter=int(self.stage1_maxiter), nose_follows_flow=bool(self.follow_flow),
+                       trim_alpha=self.trim_angle_of_attack(self.u_dock),
+                       **{n: getattr(self, n) for n, *_ in GUIDANCE_PARAMETERS})
+
     # -- FMI model hooks ------------------------------------------------------------------
     def initialize(self, start_time):
         self._ctrl = self.make_control_law()
         self._cmd = np.array(self.initial_commands(), dtype=float)
         self._guidance = None
         if self.mode == 1:
-            gp = replace(GuidanceParams(), slice_work=int(self.slice_work),
-                         stage1_maxiter=int(self.stage1_maxiter), nose_follows_flow=bool(self.follow_flow),
-                         trim_alpha=self.trim_angle_of_attack(self.u_dock),
-                         **{n: getattr(self, n) for n, *_ in GUIDANCE_PARAMETERS})
-            self._guidance = DockingGuidance(gp, Phase(self.start_phase))
+            self._guidance = DockingGuidance(self.guidance_params(), Phase(self.start_phase))
             self._phase = self.start_phase
             if not SLICEABLE:
                 self.log("this host's scipy is older than 1.16: each path plan is done in one "
@@ -215,18 +221,19 @@ class AutopilotSlave(CheckedSlave):
         current = (self.current_x, self.current_y, self.current_z)
         current_rate = (self.current_dot_x, self.current_dot_y, self.current_dot_z)
         if self._guidance is None:
-            ref = LineReference(self.u_ref, self.Y_ref, self.Z_ref)
+            ref, context = LineReference(self.u_ref, self.Y_ref, self.Z_ref), ApproachContext()
             self._path_error = float(np.hypot(y[7] - self.Y_ref, y[8] - self.Z_ref))
         else:
             launcher = LauncherState(np.array([self.launcher_X, self.launcher_Y, self.launcher_Z]),
                                      np.array([self.launcher_vx, self.launcher_vy, self.launcher_vz]),
                                      self.launcher_psi,
                                      self.launcher_Z_mean if self.heave_mean_known else None)
-            ref = self._guidance.reference(y, launcher, h, current, self.lbl_fixes, current_rate)
-            log = self._guidance.log
-            self._phase, self._docked, self._path_error = int(log.phase), bool(log.docked), log.path_error
-            self._plans, self._plan_fallbacks, self._planning = log.plans, log.plan_fallbacks, log.planning
+            guided = self._guidance.step(y, launcher, h, current, self.lbl_fixes, current_rate)
+            ref, context = guided.reference, guided.context
+            g, log = self._guidance, self._guidance.log
+            self._phase, self._docked, self._path_error = int(context.phase), g.docked, log.path_error
+            self._plans, self._plan_fallbacks, self._planning = log.plans, log.plan_fallbacks, g.planning
             while log.events:
                 self.log(f"t = {t:.1f} s: {log.events.pop(0)}", Fmi2Status.warning)
         self._ref_point = tuple(float(v) for v in ref.point)
-        self._cmd = np.asarray(self.control(y, ref, h, current, current_rate), dtype=float)
+        self._cmd = np.asarray(self.control(y, ref, h, current, current_rate, context), dtype=float)

@@ -58,5 +58,6 @@ class PidController(AutopilotSlave):
         g = PidGains(**{f.name: getattr(self, f.name) for f in fields(PidGains) if f.name in _GAINS})
         return PidLosAutopilot(g)
 
-    def control(self, y, ref, h, current, current_rate):
+    def control(self, y, ref, h, current, current_rate, context):
+        # the PID loops fly every approach alike
         return self._ctrl.update(y, ref, h, current, current_rate)

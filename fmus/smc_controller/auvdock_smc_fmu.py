@@ -88,13 +88,12 @@ class SmcController(AutopilotSlave):
         trim = self._ctrl.model.trim_at_speed(u)
         return math.atan2(trim.w, trim.u)
 
-    def control(self, y, ref, h, current, current_rate):
+    def control(self, y, ref, h, current, current_rate, context):
         # a missed approach: the next one comes in on the gentler steer poles
         # and an approach down the docking axis, settled on it, on the faster dive poles
-        log = None if self._guidance is None else self._guidance.log
-        self._ctrl.after_go_around = log is not None and log.go_arounds > 0
-        self._ctrl.axis_approach = log is not None and log.axis_approach
+        self._ctrl.after_go_around = context.go_arounds > 0
+        self._ctrl.axis_approach = context.axis_approach
         # each approach gathers its own integral states
-        self._ctrl.approach = 0 if log is None else log.attempts
+        self._ctrl.approach = context.attempts
         cmd, self._s = self._ctrl.update(y, ref, h, current, current_rate)
         return cmd
