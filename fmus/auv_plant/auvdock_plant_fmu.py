@@ -1,11 +1,14 @@
 # auvdock_plant_fmu.py - pythonfmu shell of the REMUS 100 plant; no physics here
 """AuvPlant FMU: 6-DOF REMUS 100, RK4 sub-steps inside each communication step."""
+from dataclasses import dataclass
 import math
+from typing import Annotated
 
 import numpy as np
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
 
 from auvdock_fmu_base.checked_slave import CheckedSlave, StepRejected
+from auvdock_fmu_base.state_codec import Shape
 from auvdock_plant.dynamics import (INPUT_NAMES, STATE_NAMES, KinematicSingularity,
                                     PlantModel, inputs_after, state_derivative)
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
@@ -56,6 +59,14 @@ _INPUTS = {
 # of the first variables stay as they were
 _LATER = ("current_dot_x", "current_dot_y", "current_dot_z")
 _SCALES = ("added_mass", "damping", "lift", "thrust")
+
+
+@dataclass
+class PlantState:
+    """What the plant carries between steps: its state vector, in the order of STATE_NAMES (the
+    rigid body and the actuators; the coefficients are rebuilt from the parameters)."""
+
+    x: Annotated[np.ndarray, Shape((len(STATE_NAMES),))]
 
 
 class AuvPlant(CheckedSlave):
@@ -117,6 +128,15 @@ class AuvPlant(CheckedSlave):
             toward_unadjusted(COEFFICIENT_SETS[int(self.coefficient_set)], float(self.unadjusted_fraction)),
             **{g: getattr(self, f"scale_{g}") for g in _SCALES})
         self._x = np.array([getattr(self, f"{name}_0") for name in STATE_NAMES], dtype=float)
+
+    def model_state_spec(self):
+        return PlantState
+
+    def model_state(self):
+        return PlantState(self._x)
+
+    def set_model_state(self, state):
+        self._x = state.x
 
     def advance(self, t, h):
         u = np.array([getattr(self, name) for name in INPUT_NAMES], dtype=float)

@@ -8,7 +8,8 @@ at fixed places in the registration order (so the value references of the
 first variables stay as they were), and implements :meth:`make_control_law`
 and :meth:`control`.
 """
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from typing import Annotated, Optional, Tuple
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Variability
@@ -16,8 +17,9 @@ from pythonfmu.enums import Fmi2Status
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_fmu_base.signals import RIGID_BODY_STATES, SIGNAL_UNITS, phase_legend
+from auvdock_fmu_base.state_codec import Count, Shape, record_of
 from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
-from auvdock_guidance.guidance_state import ApproachContext
+from auvdock_guidance.guidance_state import ApproachContext, GuidanceMemory
 from auvdock_guidance.reference import LineReference
 from auvdock_guidance.resumable_slsqp import SLICEABLE
 
@@ -54,6 +56,21 @@ GUIDANCE_PARAMETERS = (
     ("max_closing_speed", "m/s", 0.5, 10.0, "the station's largest closing speed: docked "
                                             "(belief) only below it, and the docking speed is "
                                             "lowered to keep 90 % of it"))
+
+
+@dataclass
+class AutopilotOutputs:
+    """The shell's outputs between steps: the commands [rps, rad], the guidance's phase and
+    belief, the path error [m], the plans, and the reference point tracked [m, NED]."""
+
+    cmd: Annotated[np.ndarray, Shape((4,))]
+    phase: Annotated[int, Count(min(Phase), max(Phase))]
+    docked: bool
+    path_error: float
+    plans: Annotated[int, Count(0)]
+    plan_fallbacks: Annotated[int, Count(0)]
+    planning: bool
+    ref_point: Tuple[float, float, float]
 
 
 class AutopilotSlave(CheckedSlave):
@@ -190,6 +207,19 @@ class AutopilotSlave(CheckedSlave):
         """The commands before the first step."""
         return np.zeros(4)
 
+    def control_state_spec(self):
+        """The declared type of the control law's state between steps."""
+        raise NotImplementedError
+
+    def control_state(self):
+        """The control law's state between steps, of the declared type."""
+        raise NotImplementedError
+
+    def set_control_state(self, state):
+        """Take the control law's state back: a new control law (its design the present one's)
+        in ``state``, not the present one changed."""
+        raise NotImplementedError
+
     def trim_angle_of_attack(self, u):
         """The hull's angle of attack in straight level trim at u [m/s] by the autopilot's own
         design model, atan2(w, u) [rad] (the guidance puts the nose on the axis with it); 0 if
@@ -215,6 +245,30 @@ class AutopilotSlave(CheckedSlave):
             if not SLICEABLE:
                 self.log("this host's scipy is older than 1.16: each path plan is done in one "
                          "step (correct, but a step can take tens of milliseconds)", Fmi2Status.warning)
+
+    # -- FMU state ------------------------------------------------------------------------
+    def model_state_spec(self):
+        return record_of({"outputs": AutopilotOutputs, "control": self.control_state_spec(),
+                          "guidance": Optional[GuidanceMemory]})
+
+    def model_state(self):
+        return {"outputs": AutopilotOutputs(self._cmd, self._phase, self._docked, self._path_error, self._plans,
+                                            self._plan_fallbacks, self._planning, self._ref_point),
+                "control": self.control_state(),
+                "guidance": None if self._guidance is None else self._guidance.memory()}
+
+    def set_model_state(self, state):
+        if (state["guidance"] is None) != (self._guidance is None):
+            raise ValueError(f"guidance: mode {self.mode} " + ("has none" if self._guidance is None else "has one"))
+        self.set_control_state(state["control"])
+        if self._guidance is not None:
+            guidance = DockingGuidance(self._guidance.p)
+            guidance.restore(state["guidance"])
+            self._guidance = guidance
+        o = state["outputs"]
+        self._cmd, self._phase, self._docked, self._path_error = o.cmd, o.phase, o.docked, o.path_error
+        self._plans, self._plan_fallbacks, self._planning, self._ref_point = (o.plans, o.plan_fallbacks,
+                                                                            o.planning, o.ref_point)
 
     def advance(self, t, h):
         y = np.array([getattr(self, name) for name in MEASURED], dtype=float)

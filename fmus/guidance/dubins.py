@@ -11,9 +11,13 @@ against.
 Formulas in normalised form (d = D/rho, alpha, beta the headings relative to
 the chord), after Shkel and Lumelsky (2001).
 """
+from dataclasses import dataclass
 import math
+from typing import Annotated
 
 import numpy as np
+
+from auvdock_fmu_base.state_codec import Count, MaybeNan, Num, Vec3
 
 __all__ = ["WORDS", "dubins_words", "dubins_shortest", "dubins_pose", "sample_dubins", "DubinsPath"]
 
@@ -111,6 +115,7 @@ def sample_dubins(start, word, segments, rho, step=0.05):
     return np.array(pts)
 
 
+@dataclass(eq=False)
 class DubinsPath:
     """The shortest Dubins path in the horizontal plane, descending or climbing at a constant slope.
 
@@ -124,10 +129,24 @@ class DubinsPath:
     p0, p1 : array_like (3,)   start and end [m, NED]
     psi0, psi1 : float          headings there [rad]
     rho : float                 turning radius [m]
+    message : str               what it is (default: the Dubins word)
+    bound, evaluations          as a CubicPath's (set by the planner)
+
+    The rest follows from these (the path's state is its ends and radius).
     """
 
-    def __init__(self, p0, psi0, p1, psi1, rho):
-        self.p0, self.p1 = np.asarray(p0, float), np.asarray(p1, float)
+    p0: Vec3
+    psi0: float
+    p1: Vec3
+    psi1: float
+    rho: Annotated[float, Num(1e-3)]
+    message: str = ""
+    bound: MaybeNan = math.nan
+    evaluations: Annotated[int, Count(0)] = 0
+
+    def __post_init__(self):
+        psi0, psi1, rho = self.psi0, self.psi1, self.rho
+        self.p0, self.p1 = np.asarray(self.p0, float), np.asarray(self.p1, float)
         self.start = (float(self.p0[0]), float(self.p0[1]), float(psi0))
         self.rho = float(rho)
         self.planar_length, self.word, self.words_segments = dubins_shortest(
@@ -139,7 +158,8 @@ class DubinsPath:
         self.success = self.max_climb <= math.radians(15.0) * (1 + 1e-3)
         self.fallback = True
         self.x = None
-        self.message = f"Dubins {self.word} fallback"
+        if not self.message:
+            self.message = f"Dubins {self.word} fallback"
 
     def discretize(self, step):
         """Points, first and second derivatives along the path, about ``step`` [m] apart.

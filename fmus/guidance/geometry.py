@@ -20,6 +20,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from auvdock_fmu_base.state_codec import Vec3
+
 from .homing_path import unit_vector
 from .reference import TrackReference
 
@@ -40,8 +42,8 @@ def unit(v):
 class LauncherState:
     """The launcher inputs: docking point, its velocity [NED] and the docking-axis heading."""
 
-    position: np.ndarray
-    velocity: np.ndarray
+    position: Vec3
+    velocity: Vec3
     psi: float
     # the heave's mean depth [m, NED], where a navigation filter estimates it (or the
     # station reports it); None: reconstructed from the docking point's vz (observe_heave)

@@ -61,8 +61,8 @@ from .docking_judgement import docking_possible
 from .geometry import (EntryWatch, LauncherState, Situation, axis_offset, axis_reference, heave_aim,
                        nose_shift_rate, observe_heave, predict, stage1_offset, target_point,
                        target_tangent, terminal_pursuit, unit, watch_entry)
-from .guidance_state import (ApproachContext, AxisHold, GuidanceLog, GuidanceState, GuidanceStep,
-                             LineHold, LineLeadIn, PathHold, PathLeadIn, PendingPlan, PlanKind,
+from .guidance_state import (ApproachContext, AxisHold, GuidanceLog, GuidanceMemory, GuidanceState,
+                             GuidanceStep, LineHold, LineLeadIn, PathHold, PathLeadIn, PendingPlan, PlanKind,
                              PlanTarget, Stage1Tracking)
 from .homing_path import PlannerSettings
 from .parameters import CLOSING_MARGIN, U_DOCK_MIN, GuidanceParams
@@ -121,6 +121,18 @@ class DockingGuidance:
         """What the control law may know of the approach (see :class:`ApproachContext`)."""
         st = self.state
         return ApproachContext(st.phase, st.attempts, st.go_arounds, st.axis_approach)
+
+    def memory(self):
+        """The guidance as the FMU state saves it (its state and log, not copied)."""
+        return GuidanceMemory(self.state, self.log)
+
+    def restore(self, memory):
+        """Take a saved state and log; the plan pending, if any, takes its planner's settings
+        from this guidance's parameters.  Raises ValueError where the plan does not fit them."""
+        plan = memory.state.plan
+        if plan is not None:
+            plan.task.reattach(plan_settings(self.p, plan.kind))
+        self.state, self.log, self.situation = memory.state, memory.log, None
 
     # -- the step -----------------------------------------------------------------
     def step(self, y, launcher, h, current=(0.0, 0.0, 0.0), fixes=0, current_rate=(0.0, 0.0, 0.0)):

@@ -9,21 +9,27 @@ optional field has one meaning for None, said where it is declared.
 """
 from dataclasses import dataclass, field
 from enum import Enum
-import math
-from typing import List, Optional, Union
+from typing import Annotated, List, Optional, Union
 
 import numpy as np
 
 from auvdock_fmu_base.signals import Phase
+from auvdock_fmu_base.state_codec import Count, Items, MaybeNan, Num, Shape, Text, Vec3
 
 from .geometry import EntryWatch, HeaveEstimate, LauncherState
 from .path_follower import PathFollower
 from .predicted_plan import PredictedPlan
 from .reference import TrackReference
 
-__all__ = ["LineHold", "AxisHold", "PathHold", "Hold", "LineLeadIn", "PathLeadIn", "LeadIn", "PlanKind",
+__all__ = ["GuidanceMemory", "LineHold", "AxisHold", "PathHold", "Hold", "LineLeadIn", "PathLeadIn", "LeadIn", "PlanKind",
            "PlanTarget", "PendingPlan", "Stage1Tracking", "GuidanceState", "GuidanceLog",
            "ApproachContext", "GuidanceStep"]
+
+
+_Speed = Annotated[float, Num(0.0, 100.0)]             # [m/s]
+_Samples = Annotated[np.ndarray, Shape(("n", 3))]
+_Tally = Annotated[int, Count(0, 2 ** 31 - 1)]
+_Tallies = Annotated[List[_Tally], Items(100_000)]
 
 
 @dataclass
@@ -31,9 +37,9 @@ class LineHold:
     """The straight line of the vehicle's motion when planning began, flown at ``u`` [m/s];
     ``aimed``: with the heave it aims at added (stage 1, as its path is flown)."""
 
-    point: np.ndarray          # [m, NED]
-    direction: np.ndarray      # unit vector [NED]
-    u: float
+    point: Vec3                # [m, NED]
+    direction: Vec3            # unit vector [NED]
+    u: _Speed
     aimed: bool
 
 
@@ -41,7 +47,7 @@ class LineHold:
 class AxisHold:
     """The docking axis, flown at ``u`` [m/s] (a run-in ends and stage 1 is planned)."""
 
-    u: float
+    u: _Speed
 
 
 @dataclass
@@ -49,7 +55,7 @@ class PathHold:
     """The homing path being re-planned, flown on at ``u`` [m/s]."""
 
     follower: PathFollower
-    u: float
+    u: _Speed
 
 
 Hold = Union[LineHold, AxisHold, PathHold]
@@ -59,7 +65,7 @@ Hold = Union[LineHold, AxisHold, PathHold]
 class LineLeadIn:
     """The planned path is joined by the straight line from ``start`` [m, NED] to its first point."""
 
-    start: np.ndarray
+    start: Vec3
 
 
 @dataclass
@@ -67,9 +73,9 @@ class PathLeadIn:
     """The planned path is joined by these samples of the path flown while it was planned
     (points [m, NED] and the derivatives r', r'' at them)."""
 
-    points: np.ndarray
-    d1: np.ndarray
-    d2: np.ndarray
+    points: _Samples
+    d1: _Samples
+    d2: _Samples
 
 
 LeadIn = Union[LineLeadIn, PathLeadIn]
@@ -90,7 +96,7 @@ class PlanTarget:
 
     launcher: LauncherState
     offset: float
-    current: np.ndarray
+    current: Vec3
 
 
 @dataclass
@@ -117,9 +123,9 @@ class Stage1Tracking:
                                  first step flown on the path measures it
     """
 
-    station_ref: np.ndarray
-    station_v: np.ndarray
-    plan_current: np.ndarray
+    station_ref: Vec3
+    station_v: Vec3
+    plan_current: Vec3
     arrival_left: Optional[float] = None
 
 
@@ -148,10 +154,19 @@ class GuidanceState:
     stage1: Optional[Stage1Tracking] = None
     heave: HeaveEstimate = field(default_factory=HeaveEstimate)
     entry: EntryWatch = field(default_factory=EntryWatch)
-    attempts: int = 0
-    go_arounds: int = 0
+    attempts: _Tally = 0
+    go_arounds: _Tally = 0
     axis_approach: bool = False
-    fixes_planned: int = 0
+    fixes_planned: _Tally = 0
+
+    def state_problem(self):
+        """What the step could not fly from (a state restored from elsewhere), or None."""
+        if self.plan is None and self.follower is None and self.phase == Phase.RETRY:
+            return "follower: a go-around with neither a path nor a plan"
+        if self.plan is None and self.follower is not None and self.phase == Phase.STAGE1 \
+                and self.stage1 is None:
+            return "stage1: a stage-1 path flown without its tracking"
+        return None
 
 
 @dataclass
@@ -159,13 +174,22 @@ class GuidanceLog:
     """What the guidance reports besides the reference (telemetry: nothing is steered by it)."""
 
     path_error: float = 0.0
-    replans: List[int] = field(default_factory=list)     # iterations of each stage-1 prediction
-    judgement_failures: int = 0
-    hull_angle_at_docking: float = math.nan        # hull x axis to the docking axis [rad]; nan: none yet
-    plans: int = 0                  # paths planned (each a whole Fig. 5 prediction)
-    plan_fallbacks: int = 0         # of their iterations, those with no feasible cubic (Dubins flown)
-    plan_slices: List[int] = field(default_factory=list)   # control steps each plan took
-    events: List[str] = field(default_factory=list)        # messages for the host's log, taken by the shell
+    replans: _Tallies = field(default_factory=list)       # iterations of each stage-1 prediction
+    judgement_failures: _Tally = 0
+    hull_angle_at_docking: MaybeNan = float("nan")   # hull x axis to the docking axis [rad]; nan: none yet
+    plans: _Tally = 0               # paths planned (each a whole Fig. 5 prediction)
+    plan_fallbacks: _Tally = 0      # of their iterations, those with no feasible cubic (Dubins flown)
+    plan_slices: _Tallies = field(default_factory=list)   # control steps each plan took
+    # messages for the host's log, taken by the shell
+    events: Annotated[List[Annotated[str, Text(max_len=8192)]], Items(1000)] = field(default_factory=list)
+
+
+@dataclass
+class GuidanceMemory:
+    """The guidance as the FMU state saves it: its state and its telemetry."""
+
+    state: GuidanceState
+    log: GuidanceLog
 
 
 @dataclass(frozen=True)

@@ -46,17 +46,20 @@ How it is made fast and exact
 * **Never an infeasible path.**  If no cubic spline keeps the bounds, the
   Dubins path itself is returned (``fallback``), which does.
 """
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
+from typing import Annotated, List, Optional, Set, Tuple, Union
 
 import numpy as np
+
+from auvdock_fmu_base.state_codec import NOT_STATE, Count, Items, MaybeNan, Shape, Vec3
 
 from .dubins import DubinsPath, dubins_pose, dubins_shortest
 from .resumable_slsqp import ResumableSLSQP
 
 __all__ = ["hermite_coefficients", "segment_curvature", "segment_length", "CubicPath",
            "path_with_tangent_lengths", "plan_homing_path", "unit_vector", "dubins_bound",
-           "feasible_fallback", "dubins_pieces", "PlannerSettings", "HomingPathPlanner"]
+           "feasible_fallback", "dubins_pieces", "PlannerSettings", "HomingPathPlanner", "Path"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 _GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W       # on [0, 1]
@@ -110,20 +113,25 @@ def dubins_bound(p0, t0, p1, t1, rho):
     return math.hypot(planar, p1[2] - p0[2])
 
 
+# the most segments a spline is planned with (a cubic per Dubins piece: a few)
+MAX_SEGMENTS = 64
+
+
 @dataclass
 class CubicPath:
-    """Consecutive cubic segments (coefficients per segment) with their checks."""
+    """Consecutive cubic segments (coefficients (a, b, c, d) per segment) with their checks."""
 
-    segments: list
-    length: float = 0.0
-    min_radius: float = 0.0      # on the fine grid [m]
-    min_speed: float = 0.0       # min |r'| relative to the segment chord
-    max_climb: float = 0.0       # largest |climb angle| on the fine grid [rad]
+    segments: Annotated[List[Tuple[Vec3, Vec3, Vec3, Vec3]], Items(MAX_SEGMENTS)]
+    length: MaybeNan = 0.0
+    min_radius: MaybeNan = 0.0   # on the fine grid [m] (inf: straight)
+    min_speed: MaybeNan = 0.0    # min |r'| relative to the segment chord
+    max_climb: MaybeNan = 0.0    # largest |climb angle| on the fine grid [rad]
     success: bool = False
     message: str = ""
-    x: np.ndarray = None         # the SQP's decision vector (for warm starts)
-    evaluations: int = 0         # objective + constraint evaluations of the SQP
-    bound: float = math.nan      # the Dubins bound [m] (see dubins_bound)
+    # the SQP's decision vector (for warm starts); None for a path not made by the SQP
+    x: Optional[Annotated[np.ndarray, Shape(("k",))]] = None
+    evaluations: Annotated[int, Count(0)] = 0   # objective + constraint evaluations of the SQP
+    bound: MaybeNan = math.nan   # the Dubins bound [m] (see dubins_bound)
     fallback: bool = False       # True only for the Dubins fallback (see HomingPathPlanner)
 
     @property
@@ -163,6 +171,9 @@ class CubicPath:
         tau = np.linspace(0, 1, n)
         return np.concatenate([1.0 / np.maximum(segment_curvature(c, tau)[0], 1e-12)
                                for c in self.segments])
+
+
+Path = Union[CubicPath, DubinsPath]
 
 
 def _check(path, fine):
@@ -220,6 +231,7 @@ START_INFLATION = 1.03  # the matched spline's Dubins radius, relative to rho
 OBJECTIVE_WEIGHT = 0.03
 
 
+@dataclass(init=False, eq=False)
 class _Problem:
     """Objective, constraints and their Jacobians for a chain of cubic segments.
 
@@ -236,21 +248,54 @@ class _Problem:
 
     Every segment is constrained at the same parameters tau, so the segments
     are evaluated together as one batch of arrays (segment, sample, xyz).
+
+    Its state is the segments, the constrained parameters and the point whose
+    values (and derivatives) are cached; the rest follows from the planner's
+    poses and settings (:meth:`reattach`).
     """
 
+    n_seg: Annotated[int, Count(1, MAX_SEGMENTS)]
+    evaluations: Annotated[int, Count(0)]
+    tau: Annotated[np.ndarray, Shape(("k",))]
+    cached_x: Optional[Annotated[np.ndarray, Shape(("nx",))]]   # None: nothing cached
+    cached_derivatives: bool            # the derivatives at cached_x are cached too
+
     def __init__(self, p0, t0, p1, t1, n_seg, rho, min_speed, max_climb, scale, samples):
+        self.n_seg = n_seg
+        self._configure(p0, t0, p1, t1, rho, min_speed, max_climb, scale)
+        self.evaluations = 0
+        self._set_tau(np.linspace(0.0, 1.0, samples))
+
+    def _configure(self, p0, t0, p1, t1, rho, min_speed, max_climb, scale):
         self.p0, self.t0, self.p1, self.t1 = p0, t0, p1, t1
-        self.n_seg, self.s = n_seg, scale
+        self.s = scale
         # a hair of margin on each bound, so that the fine check holds between the samples
         self.rho = (1.0 + MARGIN) * rho
         self.vmin2, self.sin2 = ((1.0 + MARGIN) * min_speed) ** 2, (math.sin(max_climb) / (1.0 + MARGIN)) ** 2
-        self.evaluations = 0
-        self._set_tau(np.linspace(0.0, 1.0, samples))
+
+    def reattach(self, p0, t0, p1, t1, rho, min_speed, max_climb, scale):
+        """Take the poses and bounds again, after a restore (the cache is recomputed, uncounted)."""
+        self._configure(p0, t0, p1, t1, rho, min_speed, max_climb, scale)
+        x, derivatives, evaluations = self.cached_x, self.cached_derivatives, self.evaluations
+        self._set_tau(self.tau)
+        if x is not None:
+            self._values(x)
+            if derivatives:
+                self._derivatives(x)
+        self.evaluations = evaluations
+
+    def state_problem(self):
+        if len(self.tau) < 2:
+            return f"{len(self.tau)} constrained parameters"
+        nx = 2 + 7 * (self.n_seg - 1)
+        if self.cached_x is not None and len(self.cached_x) != nx:
+            return f"cached_x has {len(self.cached_x)} entries, not {nx} for {self.n_seg} segment(s)"
+        return None
 
     def _set_tau(self, tau):
         self.tau = tau
         self.w1, self.w2 = _weights(tau)
-        self._vx = self._dx = None
+        self.cached_x, self.cached_derivatives = None, False
 
     def add_samples(self, taus):
         """Constrain at these parameters too (the exchange step)."""
@@ -294,7 +339,7 @@ class _Problem:
         SLSQP asks for values at every trial point of its line search and for
         derivatives only at accepted points, so the two are computed apart.
         """
-        if self._vx is not None and np.array_equal(x, self._vx):
+        if self.cached_x is not None and np.array_equal(x, self.cached_x):
             return self._v
         self.evaluations += 1
         H = self._geometry(x)
@@ -318,13 +363,13 @@ class _Problem:
                  f=float(np.sum(speed @ _GL_W)) / self.s,
                  # order: per segment, the three constraints at all samples
                  c_all=cons.transpose(1, 0, 2).reshape(-1))
-        self._vx, self._v, self._dx = np.array(x, copy=True), v, None
+        self.cached_x, self._v, self.cached_derivatives = np.array(x, copy=True), v, False
         return v
 
     def _derivatives(self, x):
         """Gradient of the length and Jacobian of the constraints at x (cached)."""
         v = self._values(x)
-        if self._dx is not None:
+        if self.cached_derivatives:
             return self._d
         P = self._jacobian_of_geometry(x)
         H, d1, d2, S, A, dd = v["H"], v["d1"], v["d2"], v["S"], v["A"], v["dd"]
@@ -354,7 +399,7 @@ class _Problem:
         # the speed constraint is relative to the chord |D|, which moves with the waypoint
         J[1] -= (2 * S / chord2 ** 2)[..., None] * np.einsum("sj,sjx->sx", H[:, 0], P[:, 0:3])[:, None, :]
         self._d = (g_f, J.transpose(1, 0, 2, 3).reshape(-1, nx))
-        self._dx = True
+        self.cached_derivatives = True
         return self._d
 
     def worst_and_length(self, x):
@@ -564,6 +609,7 @@ class PlannerSettings:
     exchanges: int = 2
 
 
+@dataclass(init=False, eq=False)
 class HomingPathPlanner:
     """Plans one path in bounded slices of work, so that a 10 Hz controller can plan anytime.
 
@@ -576,25 +622,70 @@ class HomingPathPlanner:
     When no candidate is feasible, the result is the Dubins path between the
     poses (:class:`~auvdock_guidance.dubins.DubinsPath`), with ``fallback`` set:
     an infeasible cubic is never returned.
+
+    Its state is the poses, the candidates tried and the one being solved; the
+    settings, and what follows from them, are its owner's to attach again
+    after a restore (:meth:`reattach`).
     """
+
+    p0: Vec3
+    t0: Vec3                       # unit tangent
+    p1: Vec3
+    t1: Vec3
+    warm: Optional[CubicPath]      # the plan it starts from; None: none
+    next_candidate: Annotated[int, Count(0, MAX_SEGMENTS)]   # candidates set up so far
+    tried: Annotated[Set[int], Items(MAX_SEGMENTS)]          # the numbers of segments tried
+    best: Optional[Path]           # the best candidate so far; None: none yet
+    result: Optional[Path]         # the path, once planned
+    slices: Annotated[int, Count(0)]
+    evaluations: Annotated[int, Count(0)]
+    _problem: Optional[_Problem]   # the candidate being solved; None: between candidates
+    _solver: Optional[ResumableSLSQP]
+    _start_path: Optional[CubicPath]   # the candidate's start, a feasible answer should SQP not improve it
+    _exchanges: Annotated[int, Count(0, 100)]
+    settings: PlannerSettings = field(metadata=NOT_STATE)
 
     def __init__(self, p0, t0, p1, t1, settings=PlannerSettings(), warm=None):
         p0, t0, p1, t1 = (np.asarray(v, float) for v in (p0, t0, p1, t1))
         self.p0, self.t0 = p0, t0 / np.linalg.norm(t0)
         self.p1, self.t1 = p1, t1 / np.linalg.norm(t1)
-        self.settings = settings
-        self.bound = dubins_bound(self.p0, self.t0, self.p1, self.t1, settings.rho)
-        self.scale = max(float(np.linalg.norm(p1 - p0)), self.bound, 1e-3)
         self.warm = warm if warm is not None and getattr(warm, "x", None) is not None else None
-        self._queue = list(settings.segments)
-        if self.warm is not None:           # its number of segments first, from it
-            self._queue.insert(0, ("warm", len(self.warm.segments)))
-        self._tried = set()
-        self._problem = None
+        self.next_candidate = 0
+        self.tried = set()
+        self._problem = self._solver = self._start_path = None
+        self._exchanges = 0
         self.best = None
         self.result = None
         self.slices = 0
         self.evaluations = 0
+        self.reattach(settings)
+
+    def reattach(self, settings):
+        """Take the settings (again, after a restore) and what follows from them; raises
+        ValueError where the candidate being solved does not fit them."""
+        self.settings = settings
+        self.bound = dubins_bound(self.p0, self.t0, self.p1, self.t1, settings.rho)
+        self.scale = max(float(np.linalg.norm(self.p1 - self.p0)), self.bound, 1e-3)
+        # the candidates, in order: a warm start's number of segments first, from it
+        self._candidates = ([("warm", len(self.warm.segments))] if self.warm is not None else []) \
+            + list(settings.segments)
+        if self.next_candidate > len(self._candidates):
+            raise ValueError(f"next_candidate {self.next_candidate}: there are {len(self._candidates)}")
+        if (self._problem is None) != (self._solver is None):
+            raise ValueError("_problem and _solver: one without the other")
+        if self._problem is not None and self._start_path is None:
+            raise ValueError("_start_path: missing for the candidate being solved")
+        if self._problem is not None:
+            problem = self._problem
+            problem.reattach(self.p0, self.t0, self.p1, self.t1, settings.rho, settings.min_speed,
+                             settings.max_climb, self.scale)
+            self._bounds = _bounds(problem.n_seg, settings.max_climb)
+            nx, m = 2 + 7 * (problem.n_seg - 1), 3 * problem.n_seg * len(problem.tau)
+            solver = self._solver
+            if len(solver.x0) != nx or (solver.iterate is not None and solver.iterate.C.shape[0] != m):
+                raise ValueError(f"_solver: sized for another problem than {problem.n_seg} segment(s) "
+                                 f"at {len(problem.tau)} parameters")
+            solver.problem = problem
 
     @property
     def done(self):
@@ -634,8 +725,9 @@ class HomingPathPlanner:
     def _start_next(self):
         """Set up the next candidate: its problem and best start (cheap, no SQP)."""
         st = self.settings
-        while self._queue:
-            spec = self._queue.pop(0)
+        while self.next_candidate < len(self._candidates):
+            spec = self._candidates[self.next_candidate]
+            self.next_candidate += 1
             if isinstance(spec, tuple):
                 n_seg, starts = spec[1], None
             elif spec == "dubins":
@@ -643,9 +735,9 @@ class HomingPathPlanner:
                 starts = [x]
             else:
                 n_seg, starts = int(spec), None
-            if n_seg in self._tried:
+            if n_seg in self.tried:
                 continue
-            self._tried.add(n_seg)
+            self.tried.add(n_seg)
             problem = _Problem(self.p0, self.t0, self.p1, self.t1, n_seg, st.rho, st.min_speed,
                                st.max_climb, self.scale, st.samples)
             if isinstance(spec, tuple):

@@ -1,14 +1,24 @@
 # path_follower.py - the closest point, tangent and turn rates on a planned path
 """Path following: the reference point slides along a discretised path as the vehicle flies it."""
+from dataclasses import dataclass
+from functools import cached_property
 import math
+from typing import Annotated
 
 import numpy as np
 
+from auvdock_fmu_base.state_codec import Shape
+
+from .homing_path import Path
 from .reference import TrackReference
 
 __all__ = ["PathFollower"]
 
 
+_Samples = Annotated[np.ndarray, Shape(("n", 3))]
+
+
+@dataclass(init=False, eq=False)
 class PathFollower:
     """Closest point, tangent and turn rates on a planned path (a cubic spline or a Dubins path).
 
@@ -17,7 +27,15 @@ class PathFollower:
     sample and projects onto the chords beside it, so the reference point
     moves continuously along the path (the chords lie within
     kappa step^2 / 8 = 0.05 mm of a 6 m-radius curve at 5 cm).
+
+    Its state is the path and its samples (points [m, NED], r' and r'' there),
+    with any lead-in before the path's start.
     """
+
+    path: Path
+    points: _Samples
+    _d1: _Samples
+    _d2: _Samples
 
     def __init__(self, path, step=0.05, lead_in_from=None, lead_in_path=None):
         self.path = path
@@ -37,10 +55,20 @@ class PathFollower:
                 self.points = np.vstack([a + f * (b - a), self.points])
                 self._d1 = np.vstack([np.repeat(tangent[None], n, axis=0), self._d1])
                 self._d2 = np.vstack([np.zeros((n, 3)), self._d2])
-        self.end = self.points[-1]
-        # arc length from each sample to the path's end
+
+    def state_problem(self):
+        return f"{len(self.points)} samples: a path has at least 2" if len(self.points) < 2 else None
+
+    @property
+    def end(self):
+        """The last sample [m, NED]."""
+        return self.points[-1]
+
+    @cached_property
+    def _to_end(self):
+        """The arc length from each sample to the path's end [m]."""
         seg = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
-        self._to_end = np.r_[np.cumsum(seg[::-1])[::-1], 0.0]
+        return np.r_[np.cumsum(seg[::-1])[::-1], 0.0]
 
     def closest(self, p):
         """(index, fraction, point, distance): the closest point of the chords to p lies the

@@ -1,8 +1,13 @@
 # predicted_plan.py - the paper's Fig. 5 prediction loop, planned anytime
 """Plan to where the target will be when the path has been flown, a bounded slice per step."""
+from dataclasses import dataclass, field
+from typing import Annotated, Optional
+
 import numpy as np
 
-from .homing_path import HomingPathPlanner, dubins_bound, path_with_tangent_lengths
+from auvdock_fmu_base.state_codec import NOT_STATE, Count, NonNegative, Num, Vec3
+
+from .homing_path import HomingPathPlanner, Path, PlannerSettings, dubins_bound, path_with_tangent_lengths
 
 __all__ = ["smooth_cubic", "PredictedPlan"]
 
@@ -29,6 +34,7 @@ def smooth_cubic(plan, p0, t0, p1, t1, settings):
     return plan
 
 
+@dataclass(init=False, eq=False)
 class PredictedPlan:
     """The paper's Fig. 5 loop as a resumable task, a budget of work per :meth:`step`.
 
@@ -41,7 +47,9 @@ class PredictedPlan:
     of the path's, so the SQP plans start from a nearly converged target.
 
     The target's motion is not kept: the owner hands ``end_point`` and
-    ``end_tangent`` to each :meth:`step`, from what it knows then.
+    ``end_tangent`` to each :meth:`step`, from what it knows then.  Nor are the
+    planner's settings, which the owner attaches again after a restore
+    (:meth:`reattach`).
 
     Parameters
     ----------
@@ -57,6 +65,21 @@ class PredictedPlan:
                                        where it keeps the radius bound (see
                                        :func:`smooth_cubic`)
     """
+
+    start: Vec3
+    direction: Vec3
+    speed: Annotated[float, Num(1e-3, 100.0)]
+    tol: NonNegative
+    max_iterations: Annotated[int, Count(1, 10_000)]
+    lead_time: NonNegative
+    smooth: bool
+    iterations: Annotated[int, Count(0)]
+    slices: Annotated[int, Count(0)]
+    fallbacks: Annotated[int, Count(0)]
+    target: Vec3                   # where the present iteration plans to [m, NED]
+    path: Optional[Path]           # the path, once planned
+    _planner: HomingPathPlanner    # the present iteration's planner
+    settings: PlannerSettings = field(metadata=NOT_STATE)
 
     def __init__(self, start, direction, end_point, end_tangent, speed, settings, tol, max_iterations,
                  lead_time=0.0, smooth=False):
@@ -79,6 +102,12 @@ class PredictedPlan:
                 break
         self._planner = HomingPathPlanner(self.start, self.direction, self.target, end_tangent(T),
                                           settings)
+
+    def reattach(self, settings):
+        """Take the planner's settings again (after a restore); raises ValueError where the
+        plan does not fit them."""
+        self.settings = settings
+        self._planner.reattach(settings)
 
     def step(self, work, end_point, end_tangent):
         """Plan on for about ``work`` units (see :meth:`HomingPathPlanner.step`; None: to the

@@ -7,9 +7,9 @@ at every step would throw away its quasi-Newton (BFGS) model and cost more
 iterations.  So this module drives SLSQP's reverse-communication core itself,
 the loop of ``scipy.optimize._slsqp_py._minimize_slsqp`` (scipy >= 1.16): the
 core returns whenever it needs the objective, the constraints or their
-derivatives, and its whole state is a dict and a few arrays.  Between two
-calls the solve can be left, kept (saved with the FMU state), and
-resumed.  The iterates are those of ``scipy.optimize.minimize(method="SLSQP")``
+derivatives, and its whole state is a few scalars and arrays
+(:class:`SlsqpIterate`).  Between two calls the solve can be left, kept
+(saved with the FMU state), and resumed.  The iterates are those of ``scipy.optimize.minimize(method="SLSQP")``
 bit for bit (tested), whatever the slicing.
 
 Running ``minimize`` in a worker thread paused from its callback was tried
@@ -20,8 +20,13 @@ The core is scipy's private interface.  Where it is missing (scipy < 1.16) or
 has another signature, :data:`SLICEABLE` is False and a solve runs to its end
 in one :meth:`ResumableSLSQP.advance` (correct, but not sliced).
 """
+from dataclasses import dataclass, field, fields
+from typing import Annotated, Optional
+
 import numpy as np
 from scipy.optimize import minimize
+
+from auvdock_fmu_base.state_codec import NOT_STATE, Count, MaybeNan, Num, Shape
 
 try:
     from scipy.optimize._slsqplib import slsqp as _slsqp_core
@@ -30,7 +35,7 @@ except ImportError:           # scipy < 1.16: the Fortran core has another inter
     _slsqp_core = None
     SLICEABLE = False
 
-__all__ = ["ResumableSLSQP", "SLICEABLE"]
+__all__ = ["ResumableSLSQP", "SLICEABLE", "SolveResult", "SlsqpVariables", "SlsqpIterate"]
 
 _EXIT = {-1: "Gradient evaluation required (g & a)", 0: "Optimization terminated successfully",
          1: "Function evaluation required (f & c)",
@@ -40,16 +45,92 @@ _EXIT = {-1: "Gradient evaluation required (g & a)", 0: "Optimization terminated
          7: "Rank-deficient equality constraint subproblem HFTI",
          8: "Positive directional derivative for linesearch", 9: "Iteration limit reached"}
 
+_ITERATIONS = Count(0, 100_000)
+_Vector = Annotated[np.ndarray, Shape(("n",), finite=False)]
 
+
+@dataclass
 class SolveResult:
     """What a finished solve returns (the fields of scipy's OptimizeResult that are used)."""
 
-    def __init__(self, x, fun, nit, status):
-        self.x, self.fun, self.nit, self.status = x, fun, nit, status
-        self.message = _EXIT.get(status, f"exit mode {status}")
-        self.success = status == 0
+    x: _Vector
+    fun: MaybeNan
+    nit: Annotated[int, _ITERATIONS]
+    status: Annotated[int, Count(-1, 9)]
+    message: str = field(init=False, metadata=NOT_STATE)
+    success: bool = field(init=False, metadata=NOT_STATE)
+
+    def __post_init__(self):
+        self.message = _EXIT.get(self.status, f"exit mode {self.status}")
+        self.success = self.status == 0
 
 
+def _buffer_size(m, n):
+    """The work array's length for m constraints and n variables (scipy's _minimize_slsqp)."""
+    return max(n * (n + 1) // 2 + 3 * m * n - (m + 5 * n + 7) * 0 + 9 * m + 8 * n * n + 35 * n + 28, 1)
+
+
+@dataclass
+class SlsqpVariables:
+    """The SLSQP core's scalars between two of its calls (scipy's SLSQP_vars), less the sizes
+    (m, n, meq, itermax), which follow from the arrays and the iteration limit."""
+
+    acc: MaybeNan
+    alpha: MaybeNan
+    f0: MaybeNan
+    gs: MaybeNan
+    h1: MaybeNan
+    h2: MaybeNan
+    h3: MaybeNan
+    h4: MaybeNan
+    t: MaybeNan
+    t0: MaybeNan
+    tol: MaybeNan
+    exact: Annotated[int, Count(0, 1)]
+    inconsistent: Annotated[int, Count(0, 1000)]
+    reset: Annotated[int, Count(0, 1000)]
+    iter: Annotated[int, _ITERATIONS]
+    line: Annotated[int, Count(0, 1000)]
+    mode: Annotated[int, Count(-1, 1)]      # paused: -1 gradients or 1 values wanted (0 before the first call)
+
+    def core(self, m, n, itermax):
+        """The dict the core takes and updates."""
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out.update(m=m, n=n, meq=0, itermax=itermax)
+        return out
+
+    @classmethod
+    def of(cls, core):
+        return cls(**{f.name: core[f.name] for f in fields(cls)})
+
+
+@dataclass
+class SlsqpIterate:
+    """A started solve between two calls of the core: its scalars, the iterate x with the
+    objective, gradient, constraints and their Jacobian there, the multipliers and the work
+    array (the quasi-Newton model)."""
+
+    vars: SlsqpVariables
+    x: _Vector
+    fx: MaybeNan
+    g: _Vector
+    C: Annotated[np.ndarray, Shape(("m", "n"), finite=False)]
+    d: Annotated[np.ndarray, Shape(("m",), finite=False)]
+    mult: Annotated[np.ndarray, Shape(("k",), finite=False)]
+    buffer: Annotated[np.ndarray, Shape(("b",), finite=False)]
+
+    def state_problem(self):
+        m, n = self.C.shape
+        if m < 1 or n < 1:
+            return f"C is {m} x {n}"
+        if len(self.mult) != max(1, m + 2 * n + 2):
+            return f"mult has {len(self.mult)} entries, not m + 2 n + 2 = {m + 2 * n + 2}"
+        if len(self.buffer) != _buffer_size(m, n):
+            return f"buffer has {len(self.buffer)} entries, not {_buffer_size(m, n)}"
+        return None
+
+
+@dataclass(init=False, eq=False)
 class ResumableSLSQP:
     """SLSQP on a problem with inequality constraints and bounds, a few iterations at a time.
 
@@ -57,12 +138,23 @@ class ResumableSLSQP:
     ----------
     problem : object
         With ``objective``, ``gradient``, ``constraints`` (feasible where >= 0)
-        and ``jacobian`` (rows: constraints).
+        and ``jacobian`` (rows: constraints).  Not part of the solver's state:
+        its owner attaches it again to a solver restored from a state.
     x0 : ndarray
     bounds : list of (low, high)   None for no bound
     maxiter : int                  major iterations in all
     ftol : float                   SLSQP's ``ftol``
     """
+
+    problem: object = field(metadata=NOT_STATE)
+    maxiter: Annotated[int, _ITERATIONS]
+    ftol: Annotated[float, Num(0.0)]
+    xl: _Vector                     # bounds; nan: none
+    xu: _Vector
+    x0: _Vector
+    result: Optional[SolveResult]   # None until the solve has finished
+    iterations: Annotated[int, _ITERATIONS]
+    iterate: Optional[SlsqpIterate]   # None until the solve has started
 
     def __init__(self, problem, x0, bounds, maxiter, ftol):
         self.problem, self.maxiter, self.ftol = problem, int(maxiter), float(ftol)
@@ -74,29 +166,34 @@ class ResumableSLSQP:
                           np.nan_to_num(hi, nan=np.inf))
         self.result = None
         self.iterations = 0
-        self._started = False
+        self.iterate = None
+
+    def state_problem(self):
+        n = len(self.x0)
+        if len(self.xl) != n or len(self.xu) != n:
+            return f"the bounds have {len(self.xl)} and {len(self.xu)} entries, x0 {n}"
+        if self.iterate is not None and self.iterate.C.shape[1] != n:
+            return f"the iterate has {self.iterate.C.shape[1]} variables, x0 {n}"
+        if self.iterations > self.maxiter:
+            return f"{self.iterations} iterations done of at most {self.maxiter}"
+        return None
 
     def _start(self):
         """The set-up of scipy's ``_minimize_slsqp`` (scipy 1.16/1.17), in the same order."""
         p, x = self.problem, self.x0.copy()
         n = len(x)
         m = len(np.atleast_1d(p.constraints(x)))
-        self.state = {"acc": self.ftol, "alpha": 0.0, "f0": 0.0, "gs": 0.0, "h1": 0.0, "h2": 0.0,
-                      "h3": 0.0, "h4": 0.0, "t": 0.0, "t0": 0.0, "tol": 10.0 * self.ftol,
-                      "exact": 0, "inconsistent": 0, "reset": 0, "iter": 0,
-                      "itermax": self.maxiter, "line": 0, "m": m, "meq": 0, "mode": 0, "n": n}
-        self.indices = np.zeros(max(m + 2 * n + 2, 1), dtype=np.int32)
-        size = n * (n + 1) // 2 + 3 * m * n - (m + 5 * n + 7) * 0 + 9 * m + 8 * n * n + 35 * n + 28
-        self.buffer = np.zeros(max(size, 1), dtype=np.float64)
-        self.x = x
-        self.fx = float(p.objective(self._clipped(x)))
-        self.g = np.asarray(p.gradient(self._clipped(x)), float)
-        self.mult = np.zeros(max(1, m + 2 * n + 2), dtype=np.float64)
-        self.C = np.zeros((max(1, m), n), dtype=np.float64, order="F")
-        self.d = np.zeros(max(1, m), dtype=np.float64)
-        self.C[:m] = p.jacobian(x)
-        self.d[:m] = p.constraints(x)
-        self._started = True
+        st = SlsqpVariables(acc=self.ftol, alpha=0.0, f0=0.0, gs=0.0, h1=0.0, h2=0.0, h3=0.0, h4=0.0,
+                            t=0.0, t0=0.0, tol=10.0 * self.ftol, exact=0, inconsistent=0, reset=0,
+                            iter=0, line=0, mode=0)
+        fx = float(p.objective(self._clipped(x)))
+        g = np.asarray(p.gradient(self._clipped(x)), float)
+        C = np.zeros((max(1, m), n), dtype=np.float64, order="F")
+        d = np.zeros(max(1, m), dtype=np.float64)
+        C[:m] = p.jacobian(x)
+        d[:m] = p.constraints(x)
+        self.iterate = SlsqpIterate(st, x, fx, g, C, d, np.zeros(max(1, m + 2 * n + 2), dtype=np.float64),
+                                    np.zeros(_buffer_size(m, n), dtype=np.float64))
 
     def _clipped(self, x):
         # as scipy does (gh-11403): SLSQP can step a few ULP past a bound, and
@@ -109,26 +206,33 @@ class ResumableSLSQP:
             return True
         if not SLICEABLE:
             return self._whole()
-        if not self._started:
+        if self.iterate is None:
             self._start()
-        p, st = self.problem, self.state
+        p, it = self.problem, self.iterate
+        m, n = it.C.shape
+        st = it.vars.core(m, n, self.maxiter)
+        # the core's integer work array holds nothing between its calls (it is set up
+        # before each use), so it is not part of the state
+        indices = np.zeros(max(m + 2 * n + 2, 1), dtype=np.int32)
         target = None if iterations is None else self.iterations + max(1, int(iterations))
-        while True:
-            _slsqp_core(st, self.fx, self.g, self.C, self.d, self.x, self.mult, self.xl, self.xu,
-                        self.buffer, self.indices)
-            mode = st["mode"]
-            if mode == 1:
-                self.fx = float(p.objective(self._clipped(self.x)))
-                self.d[:st["m"]] = p.constraints(self.x)
-            elif mode == -1:
-                self.g = np.asarray(p.gradient(self._clipped(self.x)), float)
-                self.C[:st["m"]] = p.jacobian(self.x)
-            self.iterations = st["iter"]
-            if abs(mode) != 1:
-                self.result = SolveResult(self.x.copy(), self.fx, st["iter"], mode)
-                return True
-            if target is not None and self.iterations >= target:
-                return False
+        try:
+            while True:
+                _slsqp_core(st, it.fx, it.g, it.C, it.d, it.x, it.mult, self.xl, self.xu, it.buffer, indices)
+                mode = st["mode"]
+                if mode == 1:
+                    it.fx = float(p.objective(self._clipped(it.x)))
+                    it.d[:st["m"]] = p.constraints(it.x)
+                elif mode == -1:
+                    it.g = np.asarray(p.gradient(self._clipped(it.x)), float)
+                    it.C[:st["m"]] = p.jacobian(it.x)
+                self.iterations = st["iter"]
+                if abs(mode) != 1:
+                    self.result = SolveResult(it.x.copy(), it.fx, st["iter"], mode)
+                    return True
+                if target is not None and self.iterations >= target:
+                    return False
+        finally:
+            it.vars = SlsqpVariables.of(st)
 
     def _whole(self):
         p = self.problem

@@ -1,11 +1,14 @@
 # auvdock_launcher_fmu.py - pythonfmu shell of the launcher and ocean-current model
 """Launcher FMU: the moving docking point and the water velocity at the vehicle."""
+from dataclasses import dataclass
 import math
+from typing import Annotated, Dict
 
 from pythonfmu import DefaultExperiment, Fmi2Causality
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
-from auvdock_launcher.capture import CaptureJudge, StationGeometry
+from auvdock_fmu_base.state_codec import Keys, restore_into, snapshot
+from auvdock_launcher.capture import CaptureJudge, JudgeState, StationGeometry
 from auvdock_launcher.current import CurrentField, water_acceleration, water_velocity
 from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 
@@ -86,6 +89,17 @@ _OUTPUTS = (("launcher_X", "m", "docking point, north, NED"),
             ("current_x", "m/s", "water velocity at the vehicle, north (feeds the plant)"),
             ("current_y", "m/s", "water velocity at the vehicle, east (feeds the plant)"),
             ("current_z", "m/s", "water velocity at the vehicle, down (feeds the plant)"))
+_STATION_OUTPUTS = tuple(n for n, _, _ in _OUTPUTS if n.startswith("launcher"))
+
+
+@dataclass
+class LauncherModelState:
+    """What the launcher carries between steps: the time its outputs are for [s], the station's
+    outputs then, and the capture judge (its motion and current are rebuilt from the parameters)."""
+
+    t: float
+    out: Annotated[Dict[str, float], Keys(_STATION_OUTPUTS)]
+    judge: JudgeState
 
 
 class Launcher(CheckedSlave):
@@ -99,7 +113,7 @@ class Launcher(CheckedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._out = dict.fromkeys((n for n, _, _ in _OUTPUTS if n.startswith("launcher")), 0.0)
+        self._out = dict.fromkeys(_STATION_OUTPUTS, 0.0)
         self._motion, self._field = LauncherMotion(), CurrentField()
         for name, text in (("X", "north"), ("Y", "east"), ("Z", "depth")):
             setattr(self, name, 0.0)
@@ -162,6 +176,17 @@ class Launcher(CheckedSlave):
             raise ValueError("; ".join(problems))
         self._judge = CaptureJudge(geometry)
         self._evaluate(start_time)
+
+    def model_state_spec(self):
+        return LauncherModelState
+
+    def model_state(self):
+        return LauncherModelState(self._t, dict(self._out), snapshot(self._judge, JudgeState))
+
+    def set_model_state(self, state):
+        judge = CaptureJudge(self._judge.g)
+        restore_into(judge, state.judge)
+        self._t, self._out, self._judge = state.t, state.out, judge
 
     def advance(self, t, h):
         # the inputs hold the vehicle's state at t (the last exchange): judge it

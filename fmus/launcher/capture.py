@@ -53,10 +53,12 @@ parameter of the Launcher FMU so that a user enters the station they have:
 """
 from dataclasses import dataclass
 import math
+from typing import Annotated, Optional, Tuple
 
+from auvdock_fmu_base.state_codec import Count
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
-__all__ = ["StationGeometry", "CaptureJudge", "Status", "vehicle_nose", "PAPER_GRADE_MISS"]
+__all__ = ["StationGeometry", "CaptureJudge", "JudgeState", "Status", "vehicle_nose", "PAPER_GRADE_MISS"]
 
 PAPER_GRADE_MISS = 0.05     # [m] the paper's docking accuracy (sec. 5.2)
 
@@ -130,9 +132,24 @@ def vehicle_nose(pose, velocity, nose_offset):
 class _Sample:
     t: float
     s: float            # nose along the axis, from the docking plane (negative in front) [m]
-    lat: tuple          # nose across the axis: (horizontal, down) [m]
+    lat: Tuple[float, float]   # nose across the axis: (horizontal, down) [m]
     hull: float         # hull-x-to-axis angle [rad]
     closing: float      # nose speed along the axis relative to the cage [m/s]
+
+
+@dataclass
+class JudgeState:
+    """What a CaptureJudge carries between steps (the attributes of the same names)."""
+
+    captured: bool
+    capture_time: float
+    status: Annotated[int, Count(Status.APPROACHING, Status.TOO_FAST)]
+    nose_miss: float
+    hull_angle: float
+    closing_speed: float
+    attempts: Annotated[int, Count(0, 2 ** 31 - 1)]
+    _in_funnel: bool
+    _prev: Optional[_Sample]     # the last step's sample; None before the first
 
 
 class CaptureJudge:

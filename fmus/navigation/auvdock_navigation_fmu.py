@@ -1,13 +1,14 @@
 # auvdock_navigation_fmu.py - pythonfmu shell of the vehicle's navigation; no filter here
 """Navigation FMU: the sensors of sec. 4 sampled from the truth, fused into what the autopilot reads."""
-from dataclasses import fields
+from dataclasses import dataclass, fields
+from typing import Optional
 
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_fmu_base.signals import (CURRENT, CURRENT_RATE, LAUNCHER, NAVIGATED, RIGID_BODY_STATES, SIGNAL_UNITS,
                                       navigated)
-from auvdock_navigation.estimator import Navigator, Truth
+from auvdock_navigation.estimator import Navigator, NavigatorState, Truth
 from auvdock_navigation.parameters import MAX_WATER, PARAMETER_DOCS, SIGNED, NavigationParams
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
@@ -17,6 +18,15 @@ _COUNTS = (("lbl_fixes", "lbl", "LBL fixes taken into the filter (the homing re-
            ("usbl_fixes", "usbl", "USBL/SSBL fixes of the station taken into the filter"),
            ("camera_fixes", "camera", "camera fixes of the station taken into the filter"),
            ("rejected_fixes", "rejected", "measurements refused by the 5-sigma innovation gate"))
+
+
+@dataclass
+class NavigationModelState:
+    """What the navigation FMU carries between steps: the communication point its filter is at
+    [s], and the filter (None before the first step, and with perfect navigation)."""
+
+    t: float
+    nav: Optional[NavigatorState]
 
 
 class Navigation(CheckedSlave):
@@ -120,6 +130,17 @@ class Navigation(CheckedSlave):
         self._t = float(start_time)
         self._solved, self._nav = None, None
         self._params()          # refuse bad figures here, with their names
+
+    def model_state_spec(self):
+        return NavigationModelState
+
+    def model_state(self):
+        return NavigationModelState(self._t, None if self._nav is None else self._nav.state())
+
+    def set_model_state(self, state):
+        # what the outputs show follows from the filter and the inputs: computed when read
+        self._nav = None if state.nav is None else Navigator.from_state(self._params(), state.nav)
+        self._t, self._solved = state.t, None
 
     def advance(self, t, h):
         # measure at t on the inputs of t (the estimate the outputs showed), then predict to t + h

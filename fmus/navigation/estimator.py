@@ -44,18 +44,21 @@ measurement does not count it twice).  Innovations beyond a 5-sigma gate are
 rejected and counted.
 """
 import copy
+from dataclasses import dataclass
 import math
+from typing import Annotated, Dict, List, Optional, Tuple
 
 import numpy as np
 
 from auvdock_fmu_base.kinematics import rotation_zyx
+from auvdock_fmu_base.state_codec import Count, Items, Keys, Shape, Text, Vec3
 
 from .parameters import MAX_DELAY, NavigationParams
 from .sensors import (SOUND_SPEED, SampleClock, ahrs_sample, attitude_turn_covariance, bias_draws,
                       depth_sample, draws, dvl_sample, lbl_sample, ranging_covariance, ranging_debiased,
                       ranging_sample)
 
-__all__ = ["Truth", "Navigator", "HISTORY"]
+__all__ = ["Truth", "Navigator", "NavigatorState", "HISTORY"]
 
 HISTORY = MAX_DELAY         # [s] of past estimates kept for delayed measurements
 _GATE = 25.0                # innovation gate, squared Mahalanobis distance (5 sigma)
@@ -97,6 +100,76 @@ _B = 10                     # the compass bias's state (estimated where compass_
 _Q_COMPASS = 1e-9           # its random walk [rad^2/s]: a deviation that changes with heading
 _Q_DRIFT = 2.5e-5           # the station's drift velocity random walk [(m/s)^2/s]
 _Q_STATION = 1e-6           # the station's position, mean depth and heave random walks [m^2/s]
+_SENSORS = ("ahrs", "dvl", "depth", "lbl", "usbl", "camera")
+_COUNTS = ("lbl", "usbl", "camera", "rejected")
+# the values of a sample in flight, by sensor: the AHRS's attitude and rates, the DVL's bottom
+# and water tracks, a depth, an LBL fix (X, Y), a ranging fix (body axes)
+_PAYLOAD = {"ahrs": 6, "dvl": 6, "depth": 1, "lbl": 2, "usbl": 3, "camera": 3}
+
+
+def _array(shape, finite=True):
+    return Annotated[np.ndarray, Shape(shape, finite=finite)]
+
+
+@dataclass
+class PendingSample:
+    """A sample taken and not yet delivered: when it arrives and was taken [s], its order among
+    the sensors, its sensor, its values, and the heading the station sent with a USBL or camera
+    fix [rad] (None for the others)."""
+
+    t_deliver: float
+    t_sample: float
+    order: Annotated[int, Count(0, len(_SENSORS) - 1)]
+    kind: Annotated[str, Text(choices=_SENSORS)]
+    values: _array(("k",))
+    heading: Optional[float]
+
+    def state_problem(self):
+        if len(self.values) != _PAYLOAD[self.kind]:
+            return f"{len(self.values)} values for a {self.kind} sample, not {_PAYLOAD[self.kind]}"
+        if (self.heading is None) != (self.kind not in ("usbl", "camera")):
+            return "heading: sent with a USBL or camera fix, and only with one"
+        return None
+
+
+@dataclass
+class HistoryEntry:
+    """The estimate kept at a past time [s]: the EKF state, the attitude and the velocity."""
+
+    t: float
+    x: _array((11,))
+    att: _array((6,))
+    vel: Vec3
+
+
+@dataclass
+class NavigatorState:
+    """What the navigation carries between steps (its figures are the parameters'): the seed and
+    the time, the sensors' turn-on biases, clocks and samples in flight, the estimates kept for
+    delayed fixes, the counts, and the three filters with their covariances."""
+
+    seed: Annotated[int, Count(0, 2 ** 31 - 1)]
+    t: float
+    bias_dvl: Vec3
+    bias_ahrs: _array((6,))
+    bias_depth: float
+    bias_imu: Vec3
+    clocks: Annotated[Dict[str, SampleClock], Keys(_SENSORS)]
+    pending: Annotated[List[PendingSample], Items(10_000)]
+    history: Annotated[List[HistoryEntry], Items(10_000)]
+    counts: Annotated[Dict[str, Annotated[int, Count(0)]], Keys(_COUNTS)]
+    att: _array((6,))
+    x: _array((11,))
+    P: _array((11, 11))
+    dock_psi: float
+    dock_psi_var: float
+    vel: _array((3, 2))
+    Pv: _array((3, 2, 2))
+    imu_prev: Tuple[float, Vec3]
+    cur_nis: Vec3
+    cur: _array((3, "c"))
+    Pc: _array((3, "c", "c"))
+    omega_e: Optional[float]
 
 
 class Truth:
@@ -277,6 +350,52 @@ class Navigator:
             setattr(new, name, getattr(self, name).copy())
         new.clocks = {k: copy.copy(c) for k, c in self.clocks.items()}
         new.pending, new.history, new.counts = list(self.pending), list(self.history), dict(self.counts)
+        return new
+
+    # -- its state as data --------------------------------------------------------
+    def state(self):
+        """What it carries between steps (see :class:`NavigatorState`)."""
+        def payload(kind, value):
+            if kind == "dvl":
+                return np.r_[value[0], value[1]], None
+            if kind in ("usbl", "camera"):
+                return np.asarray(value[0], float), float(value[1])
+            return np.atleast_1d(np.asarray(value, float)).copy(), None
+        pending = [PendingSample(t_d, t_s, order, kind, *payload(kind, value))
+                   for t_d, t_s, order, kind, value in self.pending]
+        b = self.bias
+        return NavigatorState(self.seed, self.t, b["dvl"], b["ahrs"], b["depth"], b["imu"], dict(self.clocks),
+                              pending, [HistoryEntry(*e) for e in self.history], dict(self.counts), self.att,
+                              self.x, self.P, self.dock_psi, self.dock_psi_var, self.vel, self.Pv,
+                              self._imu_prev, self.cur_nis, self.cur, self.Pc, self._omega_e)
+
+    @classmethod
+    def from_state(cls, params, s):
+        """The navigation with the figures ``params`` in the state ``s``; ValueError where the
+        state does not fit them."""
+        columns = 3 if params.wave_period > 0.0 else 2
+        if s.cur.shape[1] != columns:
+            raise ValueError(f"cur: {s.cur.shape[1]} states per axis, the wave_period takes {columns}")
+        if (s.omega_e is None) != (params.wave_period <= 0.0):
+            raise ValueError("omega_e: the swell's encounter frequency is kept where wave_period > 0")
+        new = object.__new__(cls)
+        new.p, new.seed, new.t = params, s.seed, s.t
+        new.w = 2 * math.pi / params.heave_period
+        new.bias = {"dvl": s.bias_dvl, "ahrs": s.bias_ahrs, "depth": s.bias_depth, "imu": s.bias_imu}
+        new.clocks = dict(s.clocks)
+
+        def payload(e):
+            if e.kind == "dvl":
+                return e.values[:3].copy(), e.values[3:].copy()
+            if e.kind in ("usbl", "camera"):
+                return e.values, e.heading, params.usbl() if e.kind == "usbl" else params.camera()
+            return e.values[0] if e.kind == "depth" else e.values
+        new.pending = [(e.t_deliver, e.t_sample, e.order, e.kind, payload(e)) for e in s.pending]
+        new.history = [(e.t, e.x, e.att, e.vel) for e in s.history]
+        new.counts = dict(s.counts)
+        new.att, new.x, new.P, new.dock_psi, new.dock_psi_var = s.att, s.x, s.P, s.dock_psi, s.dock_psi_var
+        new.vel, new.Pv, new._imu_prev, new.cur_nis = s.vel, s.Pv, s.imu_prev, s.cur_nis
+        new.cur, new.Pc, new._omega_e = s.cur, s.Pc, s.omega_e
         return new
 
     # -- sensors -----------------------------------------------------------------

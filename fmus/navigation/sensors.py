@@ -49,10 +49,12 @@ and the array, camera and DVL as sitting at the vehicle's origin (the CB).
 """
 from dataclasses import dataclass
 import math
+from typing import Annotated
 
 import numpy as np
 
 from auvdock_fmu_base.kinematics import rotation_zyx
+from auvdock_fmu_base.state_codec import Count, MaybeNan, NonNegative
 
 __all__ = ["SensorSpec", "RangingSpec", "SENSOR_IDS", "SampleClock", "draws", "bias_draws",
            "dvl_sample", "ahrs_sample", "depth_sample", "lbl_sample", "ranging_sample",
@@ -111,11 +113,18 @@ def bias_draws(seed, sensor, n):
     return draws(seed, sensor, _BIAS_SAMPLE, n)[0]
 
 
+@dataclass(init=False)
 class SampleClock:
     """When a sensor samples: at t0, t0 + period, ...; at most once per call of :meth:`due`.
 
-    A period shorter than the host's step samples once per step.
+    A period shorter than the host's step samples once per step.  Its state is its period [s],
+    the time of its next sample [s] (inf for a period of 0: never) and the samples taken: with
+    the seed, the sample's index is all the randomness a sensor has (see :func:`draws`).
     """
+
+    period: NonNegative
+    next: MaybeNan
+    k: Annotated[int, Count(0)]
 
     def __init__(self, t0, period):
         self.period, self.next, self.k = float(period), float(t0), 0

@@ -1,12 +1,14 @@
 # auvdock_pid_fmu.py - pythonfmu shell of the PID/ILOS autopilot; no control law here
 """PidController FMU: classical PID autopilots with integral line-of-sight guidance (10 Hz),
 the same interface as SmcController."""
+import copy
 from dataclasses import fields
 
 from pythonfmu import DefaultExperiment, Fmi2Causality
 
+from auvdock_fmu_base.state_codec import restore_into, snapshot
 from auvdock_guidance.autopilot_slave import AutopilotSlave
-from auvdock_pid.pid_los import PidGains, PidLosAutopilot
+from auvdock_pid.pid_los import PidGains, PidLosAutopilot, PidState
 
 PAR = Fmi2Causality.parameter
 # gain name -> (unit, description); the names are PidGains' fields
@@ -57,6 +59,17 @@ class PidController(AutopilotSlave):
                 raise ValueError(f"{name} must be > 0")
         g = PidGains(**{f.name: getattr(self, f.name) for f in fields(PidGains) if f.name in _GAINS})
         return PidLosAutopilot(g)
+
+    def control_state_spec(self):
+        return PidState
+
+    def control_state(self):
+        return snapshot(self._ctrl, PidState)
+
+    def set_control_state(self, state):
+        ctrl = copy.copy(self._ctrl)
+        restore_into(ctrl, state)
+        self._ctrl = ctrl
 
     def control(self, y, ref, h, current, current_rate, context):
         # the PID loops fly every approach alike

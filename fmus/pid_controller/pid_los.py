@@ -26,12 +26,14 @@ ILOS integrals also only near the path, ``ilos_band``), and is clamped.
 """
 from dataclasses import dataclass
 import math
+from typing import Annotated
 
 import numpy as np
 
 from auvdock_fmu_base.kinematics import rotation_zyx, ssa
+from auvdock_fmu_base.state_codec import Shape
 
-__all__ = ["PidGains", "PidLosAutopilot"]
+__all__ = ["PidGains", "PidLosAutopilot", "PidState"]
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,20 @@ class PidGains:
         """(Kp, Kd, Ki) in accelerations for poles at -omega (three-fold), damping a and
         restoring k (the control effectiveness b divides them at run time)."""
         return 3 * omega ** 2 + k, 3 * omega + a, omega ** 3
+
+
+@dataclass
+class PidState:
+    """What a PidLosAutopilot carries between steps (its attributes of the same names): the
+    integrals of the surge, heading and pitch loops and of the horizontal and vertical ILOS,
+    and the commands applied [rps, rad]."""
+
+    i_u: float
+    i_psi: float
+    i_theta: float
+    y_int: float
+    z_int: float
+    applied: Annotated[np.ndarray, Shape((4,))]
 
 
 class PidLosAutopilot:

@@ -1,16 +1,26 @@
 # auvdock_smc_fmu.py - pythonfmu shell of the sliding-mode autopilot; no control law here
 """SmcController FMU: four-mode SMC (paper sec. 3), one update per communication step (10 Hz)."""
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from typing import Annotated, Dict
 
 from pythonfmu import DefaultExperiment, Fmi2Causality
 
+from auvdock_fmu_base.state_codec import Keys
 from auvdock_guidance.autopilot_slave import AutopilotSlave
 from auvdock_smc.parameters import DEFAULT_GAINS, ModeGains
-from auvdock_smc.sliding_mode import SlidingModeController
+from auvdock_smc.sliding_mode import SlidingModeController, SmcState
 
 OUT, PAR = Fmi2Causality.output, Fmi2Causality.parameter
 _SURFACES = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
+
+
+@dataclass
+class SmcControlState:
+    """The SMC's state between steps, and its sliding variables (the s_* outputs)."""
+
+    law: SmcState
+    s: Annotated[Dict[str, float], Keys(tuple(m for m, _ in _SURFACES))]
 
 
 class SmcController(AutopilotSlave):
@@ -83,6 +93,15 @@ class SmcController(AutopilotSlave):
 
     def initial_commands(self):
         return self._ctrl.applied.copy()
+
+    def control_state_spec(self):
+        return SmcControlState
+
+    def control_state(self):
+        return SmcControlState(self._ctrl.saved_state(), dict(self._s))
+
+    def set_control_state(self, state):
+        self._ctrl, self._s = self._ctrl.restored(state.law), dict(state.s)
 
     def trim_angle_of_attack(self, u):
         trim = self._ctrl.model.trim_at_speed(u)

@@ -31,11 +31,15 @@ cross-track errors enter s clipped at +-e_max, so a large offset is approached
 at a bounded intercept angle instead of by a long saturated turn.  Once the
 commands leave the limits, s returns to its layer at the rate lam.
 """
+import copy
+from dataclasses import dataclass
 import math
+from typing import Annotated, Dict, Optional, Tuple
 
 import numpy as np
 
 from auvdock_fmu_base.kinematics import rotation_zyx, ssa
+from auvdock_fmu_base.state_codec import Count, Keys, Shape
 from auvdock_fmu_base.vehicle import FIN_POST_X
 from auvdock_guidance.reference import LineReference, TrackReference
 
@@ -44,7 +48,7 @@ from .design import (CONTROL_INPUTS, MODES, linearize, mode_model,
 from .design_model import load_design_model
 from .parameters import DEFAULT_GAINS
 
-__all__ = ["TrackReference", "LineReference", "SlidingModeController", "ModelErrorEstimator",
+__all__ = ["TrackReference", "LineReference", "SlidingModeController", "ModelErrorEstimator", "SmcState",
            "rigid_body_linearization", "boundary_sat", "actuators_from_controls"]
 
 def boundary_sat(x):
@@ -109,6 +113,34 @@ class ModelErrorEstimator:
     def state(self, z):
         z = np.asarray(z, float)
         self.nu_prev, self.nu_dot_prev, self.d = z[0:6].copy(), z[6:12].copy(), z[12:18].copy()
+
+
+@dataclass
+class SmcState:
+    """What the SMC carries between steps; its design is rebuilt from the gains.
+
+    Attributes
+    ----------
+    actuators, applied : ndarray (4,)   the actuators as estimated, and the commands the plant
+                                        uses now [rps, rad]
+    integrals : dict                    int(e_tracked) dt of each mode
+    flow_turn : tuple or None           the last flow-turn references (w_c, g_c) [rad/s]; None
+                                        before the first step that fed them
+    model_error : ndarray (18,) or None the model-error estimator's states (nu_prev, nu_dot_prev, d;
+                                        nan before its first step); None where the gains have none
+    after_go_around, axis_approach, approach : the host's switches (see SlidingModeController)
+    integrals_approach : int            the approach the integral states were gathered on
+    """
+
+    actuators: Annotated[np.ndarray, Shape((4,))]
+    applied: Annotated[np.ndarray, Shape((4,))]
+    integrals: Annotated[Dict[str, float], Keys(tuple(m.name for m in MODES))]
+    flow_turn: Optional[Tuple[float, float]]
+    model_error: Optional[Annotated[np.ndarray, Shape((18,), finite=False)]]
+    after_go_around: bool
+    axis_approach: bool
+    approach: Annotated[int, Count(0, 2 ** 31 - 1)]
+    integrals_approach: Annotated[int, Count(0, 2 ** 31 - 1)]
 
 
 class SlidingModeController:
@@ -203,6 +235,27 @@ class SlidingModeController:
         self._flow_turn = None                              # last (w_c, g_c), see errors()
         tau = self.gains.model_error_tau
         self.model_error = None if tau is None else ModelErrorEstimator(tau)
+
+    def saved_state(self):
+        """The state it carries between steps (see :class:`SmcState`)."""
+        return SmcState(self.actuators, self.applied, dict(self.integrals), self._flow_turn,
+                        None if self.model_error is None else self.model_error.state,
+                        self.after_go_around, self.axis_approach, self.approach, self._integrals_approach)
+
+    def restored(self, s):
+        """A copy of this controller in the state ``s``: its design is shared, not redone."""
+        if (s.model_error is None) != (self.model_error is None):
+            raise ValueError("model_error: the gains " + ("have no" if self.model_error is None else "have a")
+                             + " model-error estimator")
+        ctrl = copy.copy(self)
+        ctrl.actuators, ctrl.applied, ctrl.integrals = s.actuators, s.applied, dict(s.integrals)
+        ctrl._flow_turn = s.flow_turn
+        if s.model_error is not None:
+            ctrl.model_error = ModelErrorEstimator(self.model_error.tau, self.model_error.bound)
+            ctrl.model_error.state = s.model_error
+        ctrl.after_go_around, ctrl.axis_approach, ctrl.approach = s.after_go_around, s.axis_approach, s.approach
+        ctrl._integrals_approach = s.integrals_approach
+        return ctrl
 
     def _propagate(self, h):
         # the design model's servos, run on the command they are being given
