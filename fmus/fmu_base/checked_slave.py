@@ -14,23 +14,38 @@ it can report is fmi2Discard from fmi2DoStep.  So this class
   wrong state, at the wrong communication point, with a step size <= 0 or past
   the stop time with fmi2Discard and a message;
 * writes units, min/max and the true ModelStructure into modelDescription.xml;
-* saves and restores the whole instance state (fmi2Get/SetFMUstate and its
-  serialisation): every attribute of the instance but pythonfmu's plumbing,
-  in an explicit, versioned format of JSON and raw arrays
-  (:mod:`auvdock_fmu_base.state_codec`), so the integrator, actuators,
-  guidance phase and planned path come back exactly, and foreign bytes are
-  refused without running anything.
+* saves and restores the instance's state (fmi2Get/SetFMUstate and its
+  serialisation) as declared plain data (:mod:`auvdock_fmu_base.state_codec`):
+  where it is in the FMI state machine, the value of every input and
+  parameter (checked against its declared type and range), and the model's
+  own state, which each subclass declares (:meth:`model_state_spec`).  The
+  integrator, actuators, guidance and a plan paused mid-solve come back
+  exactly.  What is derived from the parameters (a control law's design, a
+  plant's coefficients) is not saved: it is rebuilt by :meth:`initialize`
+  where the parameters differ from those it was built from.
+
+  pythonfmu 0.7 turns an exception in fmi2SetFMUstate or
+  fmi2DeSerializeFMUstate into fmi2Fatal and has no other failure status for
+  them, so a state that is refused (bytes of another format or FMU, a field
+  of the wrong type, shape or range, parameters the model cannot be built
+  from) is answered as a bad value is: an error logged that names the field,
+  the instance's state kept, and fmi2Discard at the next fmi2DoStep.
 
 Subclasses declare variables with :meth:`add_variable` and implement
-:meth:`initialize` (at exitInitializationMode) and :meth:`advance`.
+:meth:`initialize` (at exitInitializationMode) and :meth:`advance`; one with
+state between steps declares it with :meth:`model_state_spec`,
+:meth:`model_state` and :meth:`set_model_state`.
 """
+from dataclasses import dataclass
 import math
+from typing import Annotated, List, Optional
 from xml.etree.ElementTree import SubElement
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
-from .state_codec import StateFormatError, decode_state, encode_state
+from .state_codec import (Count, Items, Num, StateFormatError, Text, decode_state, encode_state, optional,
+                          record_of)
 
 __all__ = ["CheckedSlave", "StepRejected", "UNITS"]
 
@@ -53,17 +68,20 @@ INSTANTIATED = "instantiated"
 INITIALIZATION = "initializationMode"
 STEP_COMPLETE = "stepComplete"
 TERMINATED = "terminated"
+_FMI_STATES = (INSTANTIATED, INITIALIZATION, STEP_COMPLETE, TERMINATED)
+_INT_RANGE = (-2 ** 31, 2 ** 31 - 1)      # fmi2Integer
 
 
-# pythonfmu's own attributes: the variable table holds the getter closures and
-# is rebuilt with the object; the rest is identity and logging
-_NOT_STATE = frozenset(("vars", "log_queue", "_meta", "instance_name", "resources", "visible",
-                        "guid", "author", "license", "version", "copyright", "modelName",
-                        "description", "default_experiment"))
+@dataclass
+class FmiProgress:
+    """Where an instance is: its FMI state, its time grid, and the calls rejected since the last step."""
 
-
-# the modules whose classes and functions a saved state may name: the FMUs' own
-_STATE_MODULES = ("auvdock_",)
+    fmi_state: Annotated[str, Text(choices=_FMI_STATES)]
+    start_time: float
+    stop_time: Optional[float]
+    next_time: Optional[float]
+    initialized: bool
+    faults: Annotated[List[Annotated[str, Text(max_len=8192)]], Items(1000)]
 
 
 class StepRejected(Exception):
@@ -82,6 +100,7 @@ class CheckedSlave(Fmi2Slave):
         self._stop_time = None
         self._next_time = None   # the communication point the next doStep must start at
         self._initialized = False  # initialize() has run with the current parameters
+        self._built_from = None    # (start time, parameter values) the model was last built from
 
     # ------------------------------------------------------------------ declaration
     def add_variable(self, name, kind="Real", *, causality, description, unit=None,
@@ -183,6 +202,7 @@ class CheckedSlave(Fmi2Slave):
         try:
             self.initialize(self._start_time)
             self._initialized = True
+            self._built_from = self._build_key()
         except Exception as exc:  # noqa: BLE001 - anything escaping here is fmi2Fatal
             self._reject(f"{call}: {exc}")
 
@@ -288,20 +308,96 @@ class CheckedSlave(Fmi2Slave):
         """Advance the model from t to t + h; raise StepRejected to discard the step."""
         raise NotImplementedError
 
-    # ------------------------------------------------------------------ modelDescription
-    # -- FMU state ---------------------------------------------------------------
+    # ------------------------------------------------------------------ FMU state
+    def model_state_spec(self):
+        """The declared type of the model's state between steps (None: it has none).
+
+        A dataclass of plain data (see :mod:`auvdock_fmu_base.state_codec`), or a spec
+        composed with :func:`~auvdock_fmu_base.state_codec.record_of`.
+        """
+        return None
+
+    def model_state(self):
+        """The model's state, of the declared type (called only once initialised)."""
+        return None
+
+    def set_model_state(self, state):
+        """Take the model's state back (after :meth:`initialize` where the parameters changed).
+
+        Raise ValueError for a state the model cannot take; the instance is then left as it was.
+        """
+
+    def _variables(self):
+        """The inputs and parameters: the values a state restores."""
+        return [v for v in self.vars.values() if v.causality in (Fmi2Causality.input, Fmi2Causality.parameter)]
+
+    def _build_key(self):
+        return self._start_time, tuple(getattr(self, v.name) for v in self._variables()
+                                       if v.causality == Fmi2Causality.parameter)
+
+    def _state_spec(self):
+        specs = {}
+        for v in self._variables():
+            meta = self._meta[v.name]
+            if isinstance(v, Real):
+                specs[v.name] = Annotated[float, Num(-math.inf if meta["vmin"] is None else meta["vmin"],
+                                                     math.inf if meta["vmax"] is None else meta["vmax"])]
+            elif isinstance(v, Integer):
+                lo, hi = (_INT_RANGE[0] if meta["vmin"] is None else meta["vmin"],
+                          _INT_RANGE[1] if meta["vmax"] is None else meta["vmax"])
+                specs[v.name] = Annotated[int, Count(int(lo), int(hi))]
+            else:
+                specs[v.name] = bool
+        model = self.model_state_spec()
+        return record_of({"fmi": FmiProgress, "variables": record_of(specs),
+                          "model": optional(model) if model is not None else type(None)})
+
     def _get_fmu_state(self):
-        return encode_state({k: v for k, v in self.__dict__.items() if k not in _NOT_STATE},
-                            _STATE_MODULES)
+        try:
+            progress = FmiProgress(self._fmi_state, self._start_time, self._stop_time, self._next_time,
+                                   self._initialized, list(self._faults))
+            values = {v.name: getattr(self, v.name) for v in self._variables()}
+            model = self.model_state() if self._initialized else None
+            return encode_state(self._state_spec(), {"fmi": progress, "variables": values, "model": model},
+                                type(self).__name__)
+        except Exception as exc:  # noqa: BLE001 - anything escaping here is fmi2Fatal
+            # a state that does not meet its own declaration: none is saved (the empty
+            # bytes are refused by fmi2SetFMUstate), and the instance goes on
+            self.log(f"fmi2GetFMUstate: the state could not be saved: {exc}", Fmi2Status.error)
+            return b""
 
     def _set_fmu_state(self, state):
         try:
-            restored = decode_state(state, _STATE_MODULES)
-        except (StateFormatError, ValueError, TypeError, KeyError) as exc:
+            saved = decode_state(state, self._state_spec(), type(self).__name__)
+        except StateFormatError as exc:
             # a foreign or corrupt byte string: refuse it, keep the state
-            self._reject(f"fmi2SetFMUstate: not a state of this FMU ({exc})")
+            self._reject(f"fmi2SetFMUstate: refused, the state is kept: {exc}")
             return
-        self.__dict__.update(restored)
+        before = dict(self.__dict__)
+        try:
+            self._restore(saved)
+        except Exception as exc:  # noqa: BLE001 - a state the model cannot take, whatever it is
+            self.__dict__.clear()
+            self.__dict__.update(before)
+            self._reject(f"fmi2SetFMUstate: refused, the state is kept: model: {exc}")
+
+    def _restore(self, saved):
+        """Take a decoded state: the variables, the FMI progress, and the model (rebuilt from the
+        parameters first, unless it already was built from them)."""
+        for name, value in saved["variables"].items():
+            setattr(self, name, value)
+        p = saved["fmi"]
+        self._fmi_state, self._start_time, self._stop_time = p.fmi_state, p.start_time, p.stop_time
+        self._next_time, self._faults, self._initialized = p.next_time, list(p.faults), p.initialized
+        if saved["model"] is not None and not p.initialized:
+            raise ValueError("a model state in a state that is not initialised")
+        if p.initialized:
+            if saved["model"] is None and self.model_state_spec() is not None:
+                raise ValueError("an initialised state without its model's state")
+            if self._built_from != self._build_key():
+                self.initialize(self._start_time)
+                self._built_from = self._build_key()
+            self.set_model_state(saved["model"])
 
     @staticmethod
     def _fmu_state_to_bytes(state):
@@ -311,6 +407,7 @@ class CheckedSlave(Fmi2Slave):
     def _fmu_state_from_bytes(state):
         return bytes(state)
 
+    # ------------------------------------------------------------------ modelDescription
     def to_xml(self, model_options=dict()):  # noqa: B006 - pythonfmu's signature
         root = super().to_xml(model_options)
         index = {v.name: i + 1 for i, v in enumerate(self.vars.values())}

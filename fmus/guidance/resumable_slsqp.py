@@ -176,6 +176,8 @@ class ResumableSLSQP:
             return f"the iterate has {self.iterate.C.shape[1]} variables, x0 {n}"
         if self.iterations > self.maxiter:
             return f"{self.iterations} iterations done of at most {self.maxiter}"
+        if self.iterate is not None and self.iterate.vars.iter != self.iterations:
+            return f"the core counts {self.iterate.vars.iter} iterations, the solver {self.iterations}"
         return None
 
     def _start(self):
