@@ -101,6 +101,7 @@ class CheckedSlave(Fmi2Slave):
         self._next_time = None   # the communication point the next doStep must start at
         self._initialized = False  # initialize() has run with the current parameters
         self._built_from = None    # (start time, parameter values) the model was last built from
+        self._declared_state = None   # the declared type of the FMU state, once asked for
 
     # ------------------------------------------------------------------ declaration
     def add_variable(self, name, kind="Real", *, causality, description, unit=None,
@@ -134,14 +135,15 @@ class CheckedSlave(Fmi2Slave):
             initial = Fmi2Initial.calculated
         setter = None
         if causality in (Fmi2Causality.input, Fmi2Causality.parameter):
-            setter = self._checked_setter(name, kind, vmin, vmax, variability)
+            setter = self._checked_setter(name, kind, vmin, vmax, variability,
+                                          causality == Fmi2Causality.parameter)
         var = _TYPES[kind](name, causality=causality, description=description,
                            variability=variability, initial=initial, getter=getter,
                            setter=setter)
         self.register_variable(var, nested=False)
         self._meta[name] = dict(unit=unit, vmin=vmin, vmax=vmax, depends_on=depends_on)
 
-    def _checked_setter(self, name, kind, vmin, vmax, variability):
+    def _checked_setter(self, name, kind, vmin, vmax, variability, parameter):
         def setter(value):
             problem = self._value_problem(name, kind, value, vmin, vmax, variability)
             if problem:
@@ -149,7 +151,9 @@ class CheckedSlave(Fmi2Slave):
                              f"keeping {getattr(self, name)!r}")
             else:
                 setattr(self, name, value)
-                if variability != Fmi2Variability.continuous:
+                if parameter:
+                    # the model follows its parameters (a discrete input, such as a count
+                    # of fixes, is read at each step and needs no new model)
                     self._initialized = False
         return setter
 
@@ -336,6 +340,12 @@ class CheckedSlave(Fmi2Slave):
                                        if v.causality == Fmi2Causality.parameter)
 
     def _state_spec(self):
+        """The declared type of the whole state (built once: the variables are registered by then)."""
+        if self._declared_state is None:
+            self._declared_state = self._declare_state()
+        return self._declared_state
+
+    def _declare_state(self):
         specs = {}
         for v in self._variables():
             meta = self._meta[v.name]

@@ -216,7 +216,7 @@ class _EnumSpec:
     def decode(self, j, ctx, path):
         # by value, among the declared enum's own members (a bool is not an int here)
         if isinstance(j, bool) or not isinstance(j, (int, str)) or j not in self.values:
-            _fail(path, f"{_kind(j)} is not a {self.cls.__name__} "
+            _fail(path, f"{_show(j)} is not a {self.cls.__name__} "
                         f"({', '.join(repr(v) for v in self.values)})")
         return self.values[j]
 
@@ -441,6 +441,11 @@ class _UnionSpec:
 
 def _kind(j):
     return "null" if j is None else type(j).__name__
+
+
+def _show(j):
+    """A JSON value for a message: a scalar as itself (cut short), anything else by its kind."""
+    return repr(j)[:40] if isinstance(j, (str, int, float)) else _kind(j)
 
 
 _RECORDS = {}

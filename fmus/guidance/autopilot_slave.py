@@ -82,7 +82,7 @@ class AutopilotSlave(CheckedSlave):
     # ground velocity out of its references, so that it can follow a nose offset that
     # swings with a wave (see the parameter's description)
     follow_flow_default = True
-    # pursuit_time's default [s]: the guidance's (the terminal pursuit of issue 10 C), or an
+    # pursuit_time's default [s]: the guidance's (its terminal pursuit), or an
     # autopilot's own where its loops gain nothing from it
     pursuit_time_default = GuidanceParams().pursuit_time
 

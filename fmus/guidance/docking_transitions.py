@@ -13,9 +13,9 @@ from auvdock_fmu_base.signals import Phase
 
 from .geometry import Situation
 from .guidance_state import AxisHold
-from .transitions import Transition
+from .transitions import Transition, transition_diagram_mermaid, transition_table_markdown
 
-__all__ = ["Frame", "TRANSITIONS", "START_PHASES"]
+__all__ = ["Frame", "TRANSITIONS", "START_PHASES", "state_machine_markdown"]
 
 
 @dataclass
@@ -117,3 +117,10 @@ order each step; DOCKED has none.  ``docs/design/guidance-state-machine.md`` is 
 
 START_PHASES = (Phase.HOMING, Phase.STAGE1)
 """The phases a run can begin in (the controller's ``start_phase``)."""
+
+
+def state_machine_markdown():
+    """The table and its diagram in Markdown, as ``docs/design/guidance-state-machine.md`` holds
+    them (a test keeps the two the same)."""
+    return (transition_table_markdown(TRANSITIONS) + "\n```mermaid\n"
+            + transition_diagram_mermaid(TRANSITIONS, START_PHASES) + "```\n")

@@ -58,6 +58,7 @@ from auvdock_fmu_base.kinematics import rotation_zyx
 from auvdock_fmu_base.signals import Phase
 
 from .docking_judgement import docking_possible
+from .docking_transitions import TRANSITIONS, Frame
 from .geometry import (EntryWatch, LauncherState, Situation, axis_offset, axis_reference, heave_aim,
                        nose_shift_rate, observe_heave, predict, stage1_offset, target_point,
                        target_tangent, terminal_pursuit, unit, watch_entry)
@@ -69,7 +70,6 @@ from .parameters import CLOSING_MARGIN, U_DOCK_MIN, GuidanceParams
 from .path_follower import PathFollower
 from .predicted_plan import PredictedPlan, smooth_cubic
 from .reference import TrackReference
-from .docking_transitions import TRANSITIONS, Frame
 from .transitions import run_transitions
 
 __all__ = ["Phase", "GuidanceParams", "LauncherState", "PathFollower", "PredictedPlan", "smooth_cubic",

@@ -56,14 +56,11 @@ def transition_table_markdown(table: Sequence[Transition]) -> str:
 
 
 def transition_diagram_mermaid(table: Sequence[Transition], start=()) -> str:
-    """The rows' phase changes as a Mermaid state diagram (``start``: the phases a run may begin in)."""
+    """The rows' phase changes as a Mermaid state diagram (``start``: the phases a run may begin in),
+    each arrow labelled with its row's number and guard."""
     lines = ["stateDiagram-v2"]
     lines += [f"    [*] --> {p.name}" for p in start]
-    seen = set()
-    for row in table:
-        for a in row.phases:
-            for b in row.to:
-                if (a, b, row.when) not in seen:
-                    seen.add((a, b, row.when))
-                    lines.append(f"    {a.name} --> {b.name}: {row.when}")
+    for i, row in enumerate(table, 1):
+        label = f"{i}: {row.when.split(',')[0]}"        # the row's number in the table, and its guard
+        lines += [f"    {a.name} --> {b.name}: {label}" for a in row.phases for b in row.to]
     return "\n".join(lines) + "\n"
