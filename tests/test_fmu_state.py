@@ -1,14 +1,31 @@
-"""FMU state: save, step on, restore, repeat -> identical outputs; serialised too; reset; instances.
+"""FMU state: save, step on, restore, repeat -> identical outputs; serialised too; reset; instances;
+and states crafted to run code refused, naming the field, with nothing run.
 
 The controller is driven with the inputs it was given in a docking run, so the saved state
 holds a planned stage-1 path and the guidance phase, and the replay crosses stage 2 and docking.
 """
+import json
+import struct
+
 import numpy as np
 import pytest
 
 from conftest import recording_controller_parameters, started, stepped
 
 H = 0.1
+_HEAD = struct.Struct("<8sHI")
+
+
+def header_of(blob):
+    """(version, JSON header, array bytes) of a state blob."""
+    _, version, n = _HEAD.unpack_from(blob)
+    return version, json.loads(bytes(blob[_HEAD.size:_HEAD.size + n])), bytes(blob[_HEAD.size + n:])
+
+
+def blob_of(version, tree, arrays):
+    from auvdock_fmu_base.state_codec import MAGIC
+    head = json.dumps(tree).encode()
+    return _HEAD.pack(MAGIC, version, len(head)) + head + arrays
 
 
 def controller_params(built):
@@ -165,3 +182,126 @@ def test_foreign_state_bytes_are_refused_without_running_them(built, tmp_path, f
         inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=H)
     finally:
         inst.close()
+
+
+def _mid_plan(controller, controller_recording):
+    """The controller stepped to the step after its first plan began (the plan pending): the
+    serialised state, the inputs and output names, and that step's index."""
+    inputs, outputs, _ = controller_recording
+    names = list(outputs[0])
+    k = next(i for i, o in enumerate(outputs) if o["planning"]) + 1
+    stepped(controller, 0.0, H, inputs[:k], names)
+    return bytes(controller.fmu.serializeFMUstate(controller.fmu.getFMUstate())), inputs, names, k
+
+
+@pytest.mark.parametrize("into", ["a fresh instance", "an instance of other parameters"])
+def test_a_state_restored_into_another_instance_resumes_the_plan_exactly(
+        built, controller, controller_recording, into):
+    """Saved mid-plan and set into another instance, not initialised or initialised with other
+    parameters: the model is built again from the state's parameters, and the run repeats bit
+    for bit."""
+    blob, inputs, names, k = _mid_plan(controller, controller_recording)
+    first = stepped(controller, k * H, H, inputs[k:], names)
+    if into == "a fresh instance":
+        from auvdock.fmu_instance import FmuInstance
+        other = FmuInstance("other", built["SmcController"])
+        other.instantiate(0.0)
+    else:
+        other = started(built["SmcController"], "other", {**controller_params(built), "u_dock": 1.6,
+                                                          "stage1_rho": 9.0})
+    try:
+        other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(blob))
+        assert not [m for m in other.new_messages() if "refused" in m]
+        again = stepped(other, k * H, H, inputs[k:], names)
+    finally:
+        other.close()
+    np.testing.assert_array_equal(np.array(first), np.array(again))
+
+
+def _refused_and_kept(inst, blob, k, inputs, names, marker):
+    """Set ``blob``: refused with a line that names why, the next step Discarded, nothing run;
+    the valid state then set again steps on. Returns the refusal."""
+    from auvdock.fmu_instance import FMICallException
+    inst.fmu.setFMUstate(inst.fmu.deSerializeFMUstate(blob))
+    refusals = [m for m in inst.new_messages() if m.startswith("[ERROR] fmi2SetFMUstate: refused")]
+    assert len(refusals) == 1
+    with pytest.raises(FMICallException) as err:
+        inst.fmu.doStep(currentCommunicationPoint=k * H, communicationStepSize=H)
+    assert err.value.status == 2                   # fmi2Discard, never Fatal
+    assert not marker.exists()
+    inst.new_messages()
+    return refusals[0]
+
+
+def _payloads(marker):
+    code = f"open({str(marker)!r}, 'w').close()"
+    exec_global = {"global": "auvdock_fmu_base.state_codec:json.codecs.builtins.exec"}
+    partial = {"id": 901, "partial": exec_global, "args": {"tuple": [code]},
+               "keywords": {"id": 902, "dict": []}}
+    return exec_global, partial
+
+
+def test_a_state_naming_a_global_function_is_refused_and_runs_nothing(controller, controller_recording,
+                                                                       tmp_path):
+    """The blob that decoded ``...state_codec:json.codecs.builtins.exec`` (and ``os.system``) to
+    the function: in the old format, refused by its version; as a field of a state of this
+    format, refused naming the field.  The state is kept and nothing is looked up."""
+    blob, inputs, names, k = _mid_plan(controller, controller_recording)
+    reference = stepped(controller, k * H, H, inputs[k:k + 5], names)
+    marker = tmp_path / "ran"
+    exec_global, _ = _payloads(marker)
+    version, tree, arrays = header_of(blob)
+    old = {"id": 0, "dict": [["_guidance", exec_global]]}
+    assert "version 1" in _refused_and_kept(controller, blob_of(1, old, b""), k, inputs, names, marker)
+    for entry in (exec_global, {"global": "auvdock_fmu_base.state_codec:np._pytesttester.os.system"}):
+        for where in ("variables", "model", "fmi"):
+            crafted = json.loads(json.dumps(tree))
+            first = next(iter(crafted["state"][where]))
+            crafted["state"][where][first] = entry
+            line = _refused_and_kept(controller, blob_of(version, crafted, arrays), k, inputs, names, marker)
+            assert f"{where}.{first}" in line
+    controller.fmu.setFMUstate(controller.fmu.deSerializeFMUstate(blob))
+    assert stepped(controller, k * H, H, inputs[k:k + 5], names) == reference
+
+
+def test_a_partial_of_exec_in_place_of_a_method_is_refused_and_never_runs(controller, controller_recording,
+                                                                          tmp_path):
+    """``_advance_plan = partial(exec, code)`` on the guidance, which the old format restored into
+    its __dict__ and ran at the next step: a field the guidance's state does not declare,
+    refused by name, and the code, which would create a file, never runs."""
+    blob, inputs, names, k = _mid_plan(controller, controller_recording)
+    marker = tmp_path / "ran"
+    _, partial = _payloads(marker)
+    version, tree, arrays = header_of(blob)
+    old = {"id": 0, "dict": [["_guidance", {"id": 1, "object": "auvdock_guidance.guidance:DockingGuidance",
+                                             "state": {"id": 2, "dict": [["_advance_plan", partial]]}}]]}
+    assert "version 1" in _refused_and_kept(controller, blob_of(1, old, b""), k, inputs, names, marker)
+    crafted = json.loads(json.dumps(tree))
+    crafted["state"]["model"]["guidance"]["state"]["_advance_plan"] = partial
+    line = _refused_and_kept(controller, blob_of(version, crafted, arrays), k, inputs, names, marker)
+    assert "model.guidance.state._advance_plan: not a field of this state" in line
+    # and in place of a declared field: the hold, the pending plan's task
+    for path in (("plan", "hold"), ("plan", "task")):
+        crafted = json.loads(json.dumps(tree))
+        crafted["state"]["model"]["guidance"]["state"][path[0]][path[1]] = partial
+        line = _refused_and_kept(controller, blob_of(version, crafted, arrays), k, inputs, names, marker)
+        assert "model.guidance.state.plan." + path[1] in line
+
+
+@pytest.mark.parametrize("method", ["do_step", "advance", "step", "__class__", "__dict__"])
+def test_a_state_that_would_shadow_a_method_is_refused_naming_the_field(controller, controller_recording,
+                                                                        tmp_path, method):
+    """A key named after a method (or the instance's class or dict), at the slave, the model and
+    the guidance level: no such field is declared, so none is set."""
+    blob, inputs, names, k = _mid_plan(controller, controller_recording)
+    marker = tmp_path / "ran"
+    _, partial = _payloads(marker)
+    version, tree, arrays = header_of(blob)
+    for where in ((), ("model",), ("model", "guidance", "state")):
+        crafted = json.loads(json.dumps(tree))
+        node = crafted["state"]
+        for key in where:
+            node = node[key]
+        node[method] = partial
+        line = _refused_and_kept(controller, blob_of(version, crafted, arrays), k, inputs, names, marker)
+        assert ".".join(where + (method,)) + ": not a field of this state" in line
