@@ -457,7 +457,7 @@ def _record(cls):
     return _RECORDS[cls]
 
 
-def spec_for(tp, meta=()):
+def spec_for(tp, meta: tuple = ()):
     """The spec of a declared type (a type hint, with typing.Annotated metadata)."""
     origin, args = typing.get_origin(tp), typing.get_args(tp)
     if origin is Annotated:
@@ -506,7 +506,7 @@ def spec_for(tp, meta=()):
     raise TypeError(f"{tp!r} is not a state type")
 
 
-def record_of(specs):
+def record_of(specs: dict):
     """A spec for a dict of named fields, each a declared type (for states composed at run time)."""
     return _MapSpec({name: spec_for(tp) for name, tp in specs.items()})
 
@@ -516,14 +516,14 @@ def optional(tp):
     return _OptionalSpec(spec_for(tp))
 
 
-def state_problem(obj):
+def state_problem(obj) -> Optional[str]:
     """What is wrong across the fields of a decoded state (its ``state_problem`` method), or None."""
     check = getattr(type(obj), "state_problem", None)
     return check(obj) if callable(check) else None
 
 
 # -- the bytes --------------------------------------------------------------------------------
-def encode_state(spec, value, fmu):
+def encode_state(spec, value, fmu: str) -> bytes:
     """The bytes of ``value``, a state of the declared type ``spec`` of the FMU ``fmu``."""
     ctx = _Ctx()
     tree = {"fmu": fmu, "state": spec_for(spec).encode(value, ctx, "")}
@@ -544,7 +544,7 @@ def _no_constant(name):
     raise StateFormatError(f"{name} is not a JSON number")
 
 
-def decode_state(data, spec, fmu):
+def decode_state(data: bytes, spec, fmu: str):
     """The state of declared type ``spec`` saved in ``data`` by the FMU ``fmu``; raises
     StateFormatError, naming the field, for anything else."""
     data = bytes(data)
@@ -573,12 +573,12 @@ def decode_state(data, spec, fmu):
 
 
 # -- live objects and their declared state ----------------------------------------------------------
-def snapshot(obj, state_type):
+def snapshot(obj, state_type: type):
     """The declared state of ``obj``: ``state_type``'s fields read from its attributes of the same names."""
     return state_type(**{f.name: getattr(obj, f.name) for f in fields(state_type)})
 
 
-def restore_into(obj, state):
+def restore_into(obj, state) -> None:
     """Set each declared field of ``state`` as the attribute of the same name of ``obj``."""
     for f in fields(state):
         setattr(obj, f.name, getattr(state, f.name))

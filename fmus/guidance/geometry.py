@@ -16,13 +16,14 @@ The guidance's state machine (:mod:`.guidance`) calls these with the step's
 """
 from dataclasses import dataclass, field, replace
 import math
-from typing import Optional, Tuple
+from typing import Callable, Optional, Tuple
 
 import numpy as np
 
 from auvdock_fmu_base.state_codec import Vec3
 
 from .homing_path import unit_vector
+from .parameters import GuidanceParams
 from .reference import TrackReference
 
 __all__ = ["unit", "LauncherState", "Situation", "HeaveEstimate", "observe_heave", "mean_depth",
@@ -32,7 +33,7 @@ __all__ = ["unit", "LauncherState", "Situation", "HeaveEstimate", "observe_heave
            "EntrySample", "EntryWatch", "watch_entry"]
 
 
-def unit(v):
+def unit(v) -> np.ndarray:
     """v / |v|."""
     v = np.asarray(v, float)
     return v / np.linalg.norm(v)
@@ -92,7 +93,7 @@ class HeaveEstimate:
     known: bool = False                # two samples taken: the mean is known
 
 
-def observe_heave(est, launcher, h, period):
+def observe_heave(est: HeaveEstimate, launcher: LauncherState, h: float, period: float) -> HeaveEstimate:
     """The estimate after one more sample of the docking point (a step h [s] after the last).
 
     For harmonic heave of known period, vz(t) = vz(t-h) cos wh - zc(t-h) w sin wh
@@ -122,12 +123,12 @@ def observe_heave(est, launcher, h, period):
     return HeaveEstimate(vz, z_mean, known)
 
 
-def mean_depth(s):
+def mean_depth(s: Situation) -> float:
     """The heave's mean depth [m, NED]; before any estimate, the docking point's depth."""
     return s.launcher.position[2] if s.z_mean is None else s.z_mean
 
 
-def heave(s, period, T):
+def heave(s: Situation, period: float, T: float) -> Tuple[float, float]:
     """Heave excursion about the mean [m] and its rate [m/s], T seconds ahead."""
     w = 2 * math.pi / period
     zc = s.launcher.position[2] - mean_depth(s)
@@ -136,7 +137,7 @@ def heave(s, period, T):
     return zc * c + vz / w * sn, vz * c - zc * w * sn
 
 
-def predict(s, period, T, with_heave=True):
+def predict(s: Situation, period: float, T: float, with_heave: bool = True) -> np.ndarray:
     """Docking point after T seconds [m, NED]: the drift extrapolated, the known-period heave
     propagated (or, ``with_heave=False``, at the mean depth)."""
     p = s.launcher.position + T * s.launcher.drift
@@ -145,7 +146,7 @@ def predict(s, period, T, with_heave=True):
     return p
 
 
-def heave_aim(s, period):
+def heave_aim(s: Situation, period: float) -> np.ndarray:
     """The heave the vehicle aims at: the docking point's excursion from its mean depth when
     the nose will meet it, the time to go ahead [m, NED]; not its depth now.
 
@@ -157,7 +158,7 @@ def heave_aim(s, period):
 
 
 # -- the nose ------------------------------------------------------------------------
-def ground_velocity(launcher, u):
+def ground_velocity(launcher: LauncherState, u: float) -> np.ndarray:
     """Ground velocity that holds the vehicle on the drifting axis: u along the axis plus
     the cage's horizontal velocity across it [m/s, NED]."""
     axis = launcher.axis
@@ -165,7 +166,7 @@ def ground_velocity(launcher, u):
     return u * axis + v - (v @ axis) * axis
 
 
-def nose_shift(p, launcher, u, current):
+def nose_shift(p: GuidanceParams, launcher: LauncherState, u: float, current) -> np.ndarray:
     """Offset of the nose across the axis when the vehicle holds it [m, NED].
 
     The hull points along its velocity through the water (ground velocity
@@ -187,7 +188,7 @@ def nose_shift(p, launcher, u, current):
     return p.nose_offset * (n - (n @ axis) * axis)
 
 
-def nose_shift_rate(p, s, u):
+def nose_shift_rate(p: GuidanceParams, s: Situation, u: float) -> np.ndarray:
     """The rate of :func:`nose_shift` [m/s, NED] as the water accelerates (a wave).
 
     The hull's direction n = unit(v_g - c) turns at n_dot = -(I - n n^T) c_dot / |v_g - c|
@@ -204,7 +205,7 @@ def nose_shift_rate(p, s, u):
 
 
 # -- the docking axis ------------------------------------------------------------------
-def axis_reference(p, s, u_ref):
+def axis_reference(p: GuidanceParams, s: Situation, u_ref: float) -> TrackReference:
     """The moving docking axis as a TrackReference for the CB (the nose on the axis): through
     the docking point at its mean depth plus the heave aimed at, moved back across the axis
     by the nose's offset, moving with the drift less the offset's rate."""
@@ -214,13 +215,13 @@ def axis_reference(p, s, u_ref):
     return TrackReference(u_ref, tuple(point), s.launcher.psi, 0.0, 0.0, 0.0, tuple(moving))
 
 
-def axis_offset(pos, point, axis):
+def axis_offset(pos: np.ndarray, point, axis: np.ndarray) -> float:
     """Distance of the CB at ``pos`` from the line through ``point`` along ``axis`` [m]."""
     rel = pos - np.asarray(point)
     return float(np.linalg.norm(rel - (rel @ axis) * axis))
 
 
-def terminal_pursuit(p, s, ref, pos):
+def terminal_pursuit(p: GuidanceParams, s: Situation, ref: TrackReference, pos: np.ndarray) -> TrackReference:
     """The reference turned toward the line of sight to the docking aim point.
 
     The aim point P is where the CB would be on the axis reference with the
@@ -261,7 +262,7 @@ def terminal_pursuit(p, s, ref, pos):
 
 
 # -- stage 1: the path held to the station ---------------------------------------------
-def station_shift(p, s, station_ref):
+def station_shift(p: GuidanceParams, s: Situation, station_ref: np.ndarray) -> np.ndarray:
     """How far the station's estimate has moved from where the stage-1 plan predicted it
     would be now (``station_ref``) [m, NED]: the path is held fixed to the station, not to
     the earth.
@@ -274,7 +275,7 @@ def station_shift(p, s, station_ref):
     return predict(s, p.heave_period, 0.0, with_heave=False) - station_ref
 
 
-def nose_shift_since_plan(p, s, plan_current):
+def nose_shift_since_plan(p: GuidanceParams, s: Situation, plan_current: np.ndarray) -> np.ndarray:
     """How far the nose's offset has moved since the stage-1 plan computed it [m, NED]: the
     water's velocity ``plan_current`` then against now."""
     if not p.nose_follows_flow:
@@ -283,7 +284,9 @@ def nose_shift_since_plan(p, s, plan_current):
             - nose_shift(p, s.launcher, s.u_dock, plan_current))
 
 
-def stage1_offset(p, s, station_ref, plan_current, arrival_left, remaining, pos):
+def stage1_offset(p: GuidanceParams, s: Situation, station_ref: np.ndarray, plan_current: np.ndarray,
+                  arrival_left: Optional[float], remaining: Callable[[np.ndarray], float],
+                  pos: np.ndarray) -> Tuple[np.ndarray, float]:
     """Where the stage-1 path is flown from where it was planned [m, NED], and the plan's time
     left at the docking speed [s].
 
@@ -307,7 +310,7 @@ def stage1_offset(p, s, station_ref, plan_current, arrival_left, remaining, pos)
 
 
 # -- where a path is planned to ---------------------------------------------------------------
-def target_point(p, s, offset, T):
+def target_point(p: GuidanceParams, s: Situation, offset: float, T: float) -> np.ndarray:
     """Where the CB must be T s ahead for the nose to be on the axis ``offset`` in front
     [m, NED]: at the heave's mean depth (stage 1 adds the heave it aims at to its path as it
     flies it), moved back by the nose's offset at the docking speed in ``s.current``."""
@@ -315,7 +318,7 @@ def target_point(p, s, offset, T):
             - nose_shift(p, s.launcher, s.u_dock, s.current))
 
 
-def target_tangent(s):
+def target_tangent(s: Situation) -> np.ndarray:
     """The path's end tangent: along the drifting axis, at the docking speed."""
     return unit(ground_velocity(s.launcher, s.u_dock))
 
@@ -339,7 +342,8 @@ class EntryWatch:
     mouth_offset: Optional[float] = None   # nose off the axis at the mouth plane [m]; None: not there yet
 
 
-def watch_entry(watch, nose, hull_x, launcher, funnel_length) -> Tuple[EntryWatch, Optional[float]]:
+def watch_entry(watch: EntryWatch, nose: np.ndarray, hull_x: np.ndarray, launcher: LauncherState,
+                funnel_length: float) -> Tuple[EntryWatch, Optional[float]]:
     """The watch after this step's sample of the nose, and the hull's angle at the docking
     plane [rad] once the nose has reached it (else None).
 

@@ -52,6 +52,8 @@ the geometry is the pure functions of :mod:`auvdock_guidance.geometry`.
 from dataclasses import replace
 from functools import partial
 import math
+from typing import Optional
+
 import numpy as np
 
 from auvdock_fmu_base.kinematics import rotation_zyx
@@ -76,7 +78,7 @@ __all__ = ["Phase", "GuidanceParams", "LauncherState", "PathFollower", "Predicte
            "DockingGuidance", "TRANSITIONS", "plan_settings"]
 
 
-def plan_settings(p, kind):
+def plan_settings(p: GuidanceParams, kind: PlanKind) -> PlannerSettings:
     """The planner's settings for a plan of this kind (:class:`PlanKind`).
 
     The stage-1 path is nearly straight: one cubic (eq. 4.1) is taken if it
@@ -108,25 +110,25 @@ class DockingGuidance:
         self.situation = None
 
     @property
-    def planning(self):
+    def planning(self) -> bool:
         """A path is being planned, a slice per step."""
         return self.state.plan is not None
 
     @property
-    def docked(self):
+    def docked(self) -> bool:
         """The vehicle believes it has docked."""
         return self.state.phase == Phase.DOCKED
 
-    def context(self):
+    def context(self) -> ApproachContext:
         """What the control law may know of the approach (see :class:`ApproachContext`)."""
         st = self.state
         return ApproachContext(st.phase, st.attempts, st.go_arounds, st.axis_approach)
 
-    def memory(self):
+    def memory(self) -> GuidanceMemory:
         """The guidance as the FMU state saves it (its state and log, not copied)."""
         return GuidanceMemory(self.state, self.log)
 
-    def restore(self, memory):
+    def restore(self, memory: GuidanceMemory) -> None:
         """Take a saved state and log; the plan pending, if any, takes its planner's settings
         from this guidance's parameters.  Raises ValueError where the plan does not fit them."""
         plan = memory.state.plan
@@ -135,7 +137,8 @@ class DockingGuidance:
         self.state, self.log, self.situation = memory.state, memory.log, None
 
     # -- the step -----------------------------------------------------------------
-    def step(self, y, launcher, h, current=(0.0, 0.0, 0.0), fixes=0, current_rate=(0.0, 0.0, 0.0)):
+    def step(self, y, launcher: LauncherState, h: float, current=(0.0, 0.0, 0.0), fixes: int = 0,
+             current_rate=(0.0, 0.0, 0.0)) -> GuidanceStep:
         """The reference for the control law at this step, with the approach's context.
 
         Parameters
@@ -197,7 +200,7 @@ class DockingGuidance:
         ref, self.log.path_error = self._fly(f)
         return GuidanceStep(ref, self.context())
 
-    def finish_planning(self):
+    def finish_planning(self) -> None:
         """Compute the pending plan to the end at once (for offline use and tests)."""
         if self.state.plan is not None:
             self._advance_plan(self.situation, work=None)
@@ -264,7 +267,7 @@ class DockingGuidance:
                               f"{task.fallbacks} of {task.iterations} iteration(s); flying "
                               f"{task.path.message}")
 
-    def plan_homing(self, f):
+    def plan_homing(self, f: Frame) -> None:
         """Plan the homing path from here; a re-plan flies the present path meanwhile and starts
         the new one on it."""
         st, p = self.state, self.p
@@ -282,7 +285,7 @@ class DockingGuidance:
         self._start_plan(PlanKind.GO_AROUND, position, direction, s,
                          LineHold(position, direction, self.p.u_home, False))
 
-    def enter_stage1(self, f, hold=None):
+    def enter_stage1(self, f: Frame, hold: Optional[AxisHold] = None) -> None:
         """Judge whether docking is possible from here (sec. 6) and plan stage 1, or go around."""
         st, p, s = self.state, self.p, f.s
         st.attempts += 1
@@ -302,7 +305,7 @@ class DockingGuidance:
         self._start_plan(PlanKind.DOCKING, start, direction, s,
                          hold if hold is not None else LineHold(start, direction, s.u_dock, True))
 
-    def judge_entry(self, f):
+    def judge_entry(self, f: Frame) -> None:
         """Stage 1 or 2, the nose at the docking plane (a plan pending or not): the vehicle's own
         judgement of the funnel (see the module docstring)."""
         st, p, L = self.state, self.p, f.s.launcher
@@ -321,7 +324,7 @@ class DockingGuidance:
             st.entry = EntryWatch()
             self._start_retry(f.pos, f.vel / max(float(np.linalg.norm(f.vel)), 1e-6), f.s)
 
-    def stage1_offset(self, f):
+    def stage1_offset(self, f: Frame) -> np.ndarray:
         """The stage-1 path's offset now (:func:`~auvdock_guidance.geometry.stage1_offset`); the
         first step flown on the path measures the plan's time left."""
         st = self.state

@@ -660,7 +660,7 @@ class HomingPathPlanner:
         self.evaluations = 0
         self.reattach(settings)
 
-    def reattach(self, settings):
+    def reattach(self, settings: PlannerSettings) -> None:
         """Take the settings (again, after a restore) and what follows from them; raises
         ValueError where the candidate being solved does not fit them."""
         self.settings = settings

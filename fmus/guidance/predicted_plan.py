@@ -1,7 +1,7 @@
 # predicted_plan.py - the paper's Fig. 5 prediction loop, planned anytime
 """Plan to where the target will be when the path has been flown, a bounded slice per step."""
 from dataclasses import dataclass, field
-from typing import Annotated, Optional
+from typing import Annotated, Callable, Optional
 
 import numpy as np
 
@@ -103,13 +103,14 @@ class PredictedPlan:
         self._planner = HomingPathPlanner(self.start, self.direction, self.target, end_tangent(T),
                                           settings)
 
-    def reattach(self, settings):
+    def reattach(self, settings: PlannerSettings) -> None:
         """Take the planner's settings again (after a restore); raises ValueError where the
         plan does not fit them."""
         self.settings = settings
         self._planner.reattach(settings)
 
-    def step(self, work, end_point, end_tangent):
+    def step(self, work: Optional[int], end_point: Callable[[float], np.ndarray],
+             end_tangent: Callable[[float], np.ndarray]) -> bool:
         """Plan on for about ``work`` units (see :meth:`HomingPathPlanner.step`; None: to the
         end); True when the path is ready (:attr:`path`)."""
         if self.path is None:

@@ -353,7 +353,7 @@ class Navigator:
         return new
 
     # -- its state as data --------------------------------------------------------
-    def state(self):
+    def state(self) -> NavigatorState:
         """What it carries between steps (see :class:`NavigatorState`)."""
         def payload(kind, value):
             if kind == "dvl":
@@ -370,7 +370,7 @@ class Navigator:
                               self._imu_prev, self.cur_nis, self.cur, self.Pc, self._omega_e)
 
     @classmethod
-    def from_state(cls, params, s):
+    def from_state(cls, params: NavigationParams, s: NavigatorState) -> "Navigator":
         """The navigation with the figures ``params`` in the state ``s``; ValueError where the
         state does not fit them."""
         columns = 3 if params.wave_period > 0.0 else 2

@@ -236,13 +236,13 @@ class SlidingModeController:
         tau = self.gains.model_error_tau
         self.model_error = None if tau is None else ModelErrorEstimator(tau)
 
-    def saved_state(self):
+    def saved_state(self) -> SmcState:
         """The state it carries between steps (see :class:`SmcState`)."""
         return SmcState(self.actuators, self.applied, dict(self.integrals), self._flow_turn,
                         None if self.model_error is None else self.model_error.state,
                         self.after_go_around, self.axis_approach, self.approach, self._integrals_approach)
 
-    def restored(self, s):
+    def restored(self, s: SmcState) -> "SlidingModeController":
         """A copy of this controller in the state ``s``: its design is shared, not redone."""
         if (s.model_error is None) != (self.model_error is None):
             raise ValueError("model_error: the gains " + ("have no" if self.model_error is None else "have a")
