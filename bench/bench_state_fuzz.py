@@ -12,8 +12,8 @@ the old format would have run, a key dropped, added or repeated, an array's
 entry or bytes changed, the keys reordered, another FMU's state) is handed to
 fmi2DeSerializeFMUstate and fmi2SetFMUstate, and the FMU is stepped; then the
 valid state is set again and stepped.  Measured: 10,000 per FMU, every FMU, in
-8.4 min on this machine (Navigation 28 ms a mutation, the others 2-10 ms);
-the suite runs 500 per FMU (tests/test_fmu_state_fuzz.py).
+4.8 min on a 2-core machine (Navigation 10 ms a mutation, the SMC 9 ms, the
+others 1-5 ms); the suite runs 500 per FMU (tests/test_fmu_state_fuzz.py).
 
 It fails (exit status 1) if any call returns fmi2Fatal, if a payload's code ran
 (it would create a marker file), if the valid state, set after a mutation,
