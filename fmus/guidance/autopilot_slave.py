@@ -8,7 +8,8 @@ at fixed places in the registration order (so the value references of the
 first variables stay as they were), and implements :meth:`make_control_law`
 and :meth:`control`.
 """
-from dataclasses import replace
+from dataclasses import dataclass, replace
+from typing import Annotated, Optional, Tuple
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Variability
@@ -16,7 +17,9 @@ from pythonfmu.enums import Fmi2Status
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_fmu_base.signals import RIGID_BODY_STATES, SIGNAL_UNITS, phase_legend
+from auvdock_fmu_base.state_codec import Count, Shape, record_of
 from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
+from auvdock_guidance.guidance_state import ApproachContext, GuidanceMemory
 from auvdock_guidance.reference import LineReference
 from auvdock_guidance.resumable_slsqp import SLICEABLE
 
@@ -55,6 +58,21 @@ GUIDANCE_PARAMETERS = (
                                             "lowered to keep 90 % of it"))
 
 
+@dataclass
+class AutopilotOutputs:
+    """The shell's outputs between steps: the commands [rps, rad], the guidance's phase and
+    belief, the path error [m], the plans, and the reference point tracked [m, NED]."""
+
+    cmd: Annotated[np.ndarray, Shape((4,))]
+    phase: Annotated[int, Count(min(Phase), max(Phase))]
+    docked: bool
+    path_error: float
+    plans: Annotated[int, Count(0)]
+    plan_fallbacks: Annotated[int, Count(0)]
+    planning: bool
+    ref_point: Tuple[float, float, float]
+
+
 class AutopilotSlave(CheckedSlave):
     """Measured state, references and launcher in; commands and the guidance's state out."""
 
@@ -64,7 +82,7 @@ class AutopilotSlave(CheckedSlave):
     # ground velocity out of its references, so that it can follow a nose offset that
     # swings with a wave (see the parameter's description)
     follow_flow_default = True
-    # pursuit_time's default [s]: the guidance's (the terminal pursuit of issue 10 C), or an
+    # pursuit_time's default [s]: the guidance's (its terminal pursuit), or an
     # autopilot's own where its loops gain nothing from it
     pursuit_time_default = GuidanceParams().pursuit_time
 
@@ -180,13 +198,27 @@ class AutopilotSlave(CheckedSlave):
         """The control law, from the parameters (at initialisation); raise ValueError for bad ones."""
         raise NotImplementedError
 
-    def control(self, y, ref, h, current, current_rate):
-        """Commands [n, delta_r, delta_sp, delta_ss] for the measured state and the reference."""
+    def control(self, y, ref, h, current, current_rate, context):
+        """Commands [n, delta_r, delta_sp, delta_ss] for the measured state and the reference;
+        ``context`` (an ApproachContext) is what the guidance tells of the approach."""
         raise NotImplementedError
 
     def initial_commands(self):
         """The commands before the first step."""
         return np.zeros(4)
+
+    def control_state_spec(self):
+        """The declared type of the control law's state between steps."""
+        raise NotImplementedError
+
+    def control_state(self):
+        """The control law's state between steps, of the declared type."""
+        raise NotImplementedError
+
+    def set_control_state(self, state):
+        """Take the control law's state back: a new control law (its design the present one's)
+        in ``state``, not the present one changed."""
+        raise NotImplementedError
 
     def trim_angle_of_attack(self, u):
         """The hull's angle of attack in straight level trim at u [m/s] by the autopilot's own
@@ -194,39 +226,68 @@ class AutopilotSlave(CheckedSlave):
         the control law has no such model."""
         return 0.0
 
+    def guidance_params(self):
+        """The guidance's constants from the parameters (the trim angle of attack from the
+        control law, which :meth:`initialize` makes first)."""
+        return replace(GuidanceParams(), slice_work=int(self.slice_work),
+                       stage1_maxiter=int(self.stage1_maxiter), nose_follows_flow=bool(self.follow_flow),
+                       trim_alpha=self.trim_angle_of_attack(self.u_dock),
+                       **{n: getattr(self, n) for n, *_ in GUIDANCE_PARAMETERS})
+
     # -- FMI model hooks ------------------------------------------------------------------
     def initialize(self, start_time):
         self._ctrl = self.make_control_law()
         self._cmd = np.array(self.initial_commands(), dtype=float)
         self._guidance = None
         if self.mode == 1:
-            gp = replace(GuidanceParams(), slice_work=int(self.slice_work),
-                         stage1_maxiter=int(self.stage1_maxiter), nose_follows_flow=bool(self.follow_flow),
-                         trim_alpha=self.trim_angle_of_attack(self.u_dock),
-                         **{n: getattr(self, n) for n, *_ in GUIDANCE_PARAMETERS})
-            self._guidance = DockingGuidance(gp, Phase(self.start_phase))
+            self._guidance = DockingGuidance(self.guidance_params(), Phase(self.start_phase))
             self._phase = self.start_phase
             if not SLICEABLE:
                 self.log("this host's scipy is older than 1.16: each path plan is done in one "
                          "step (correct, but a step can take tens of milliseconds)", Fmi2Status.warning)
+
+    # -- FMU state ------------------------------------------------------------------------
+    def model_state_spec(self):
+        return record_of({"outputs": AutopilotOutputs, "control": self.control_state_spec(),
+                          "guidance": Optional[GuidanceMemory]})
+
+    def model_state(self):
+        return {"outputs": AutopilotOutputs(self._cmd, self._phase, self._docked, self._path_error, self._plans,
+                                            self._plan_fallbacks, self._planning, self._ref_point),
+                "control": self.control_state(),
+                "guidance": None if self._guidance is None else self._guidance.memory()}
+
+    def set_model_state(self, state):
+        if (state["guidance"] is None) != (self._guidance is None):
+            raise ValueError(f"guidance: mode {self.mode} " + ("has none" if self._guidance is None else "has one"))
+        self.set_control_state(state["control"])
+        if self._guidance is not None:
+            guidance = DockingGuidance(self._guidance.p)
+            guidance.restore(state["guidance"])
+            self._guidance = guidance
+        o = state["outputs"]
+        self._cmd, self._phase, self._docked, self._path_error = o.cmd, o.phase, o.docked, o.path_error
+        self._plans, self._plan_fallbacks, self._planning, self._ref_point = (o.plans, o.plan_fallbacks,
+                                                                            o.planning, o.ref_point)
 
     def advance(self, t, h):
         y = np.array([getattr(self, name) for name in MEASURED], dtype=float)
         current = (self.current_x, self.current_y, self.current_z)
         current_rate = (self.current_dot_x, self.current_dot_y, self.current_dot_z)
         if self._guidance is None:
-            ref = LineReference(self.u_ref, self.Y_ref, self.Z_ref)
+            ref, context = LineReference(self.u_ref, self.Y_ref, self.Z_ref), ApproachContext()
             self._path_error = float(np.hypot(y[7] - self.Y_ref, y[8] - self.Z_ref))
         else:
             launcher = LauncherState(np.array([self.launcher_X, self.launcher_Y, self.launcher_Z]),
                                      np.array([self.launcher_vx, self.launcher_vy, self.launcher_vz]),
                                      self.launcher_psi,
                                      self.launcher_Z_mean if self.heave_mean_known else None)
-            ref = self._guidance.reference(y, launcher, h, current, self.lbl_fixes, current_rate)
-            log = self._guidance.log
-            self._phase, self._docked, self._path_error = int(log.phase), bool(log.docked), log.path_error
-            self._plans, self._plan_fallbacks, self._planning = log.plans, log.plan_fallbacks, log.planning
+            guided = self._guidance.step(y, launcher, h, current, self.lbl_fixes, current_rate)
+            ref, context = guided.reference, guided.context
+            g, log = self._guidance, self._guidance.log
+            self._phase, self._docked, self._path_error = int(context.phase), g.docked, log.path_error
+            self._plans, self._plan_fallbacks, self._planning = log.plans, log.plan_fallbacks, g.planning
             while log.events:
                 self.log(f"t = {t:.1f} s: {log.events.pop(0)}", Fmi2Status.warning)
         self._ref_point = tuple(float(v) for v in ref.point)
-        self._cmd = np.asarray(self.control(y, ref, h, current, current_rate), dtype=float)
+        self._cmd = np.asarray(self.control(y, ref, h, current, current_rate, context), dtype=float)
