@@ -1,5 +1,6 @@
 # auvdock_plant_fmu.py - pythonfmu shell of the REMUS 100 plant; no physics here
 """AuvPlant FMU: 6-DOF REMUS 100, RK4 sub-steps inside each communication step."""
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -13,6 +14,8 @@ from auvdock_plant.parameters import COEFFICIENT_SETS, REMUS100, toward_unadjust
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 _FIN = REMUS100.fin_max
+# the largest propeller limit ``n_max`` may be given [rps]
+_N_LIMIT = 30.0
 
 # name, unit, description of each state output (the order of STATE_NAMES)
 _STATES = {
@@ -37,13 +40,13 @@ _STATES = {
 _RANGES = dict(u=(-5, 5), v=(-5, 5), w=(-5, 5), p=(-math.pi, math.pi), q=(-math.pi, math.pi),
                r=(-math.pi, math.pi), X=(-1e6, 1e6), Y=(-1e6, 1e6), Z=(-1e3, 1.1e4),
                phi=(-math.pi, math.pi), theta=(-math.radians(85), math.radians(85)),
-               psi=(-2 * math.pi, 2 * math.pi), n=(-REMUS100.n_max, REMUS100.n_max),
+               psi=(-2 * math.pi, 2 * math.pi), n=(-_N_LIMIT, _N_LIMIT),
                delta_r=(-_FIN, _FIN), delta_sp=(-_FIN, _FIN), delta_ss=(-_FIN, _FIN))
 _INPUTS = {
-    "n_cmd": ("1/s", "propeller speed command [rps], saturated at +-20 rps", None),
-    "delta_r_cmd": ("rad", "rudder command, saturated at +-30 deg", None),
-    "delta_sp_cmd": ("rad", "port stern-plane command, saturated at +-30 deg", None),
-    "delta_ss_cmd": ("rad", "starboard stern-plane command, saturated at +-30 deg", None),
+    "n_cmd": ("1/s", "propeller speed command [rps], saturated at +-n_max (20 rps by default)", None),
+    "delta_r_cmd": ("rad", "rudder command, saturated at +-fin_max (30 deg by default)", None),
+    "delta_sp_cmd": ("rad", "port stern-plane command, saturated at +-fin_max (30 deg by default)", None),
+    "delta_ss_cmd": ("rad", "starboard stern-plane command, saturated at +-fin_max (30 deg by default)", None),
     "current_x": ("m/s", "ocean current toward north, NED earth frame", (-5, 5)),
     "current_y": ("m/s", "ocean current toward east, NED earth frame", (-5, 5)),
     "current_z": ("m/s", "ocean current downward, NED earth frame", (-5, 5)),
@@ -105,6 +108,20 @@ class AuvPlant(CheckedSlave):
                           description="how far the set's sway, heave, roll, pitch and yaw resistance "
                                       "go toward Prestero's unadjusted values: each Table 8.2 factor "
                                       "undone to this power (0 = none, default; 1 with set 0 = set 1)")
+        # the actuator envelope, registered after the rest so that the value references
+        # above stay as they were; the defaults are the paper's vehicle
+        self.fin_max = REMUS100.fin_max
+        self.add_variable("fin_max", causality=PAR, unit="rad", vmin=math.radians(1.0), vmax=_FIN,
+                          description="deflection limit of every fin (30 deg by default, the paper's)")
+        self.n_max = REMUS100.n_max
+        self.add_variable("n_max", causality=PAR, unit="1/s", vmin=1.0, vmax=_N_LIMIT,
+                          description="propeller speed limit [rps] (20 by default, the paper's)")
+        self.split_stern_plane = REMUS100.split_stern_plane
+        self.add_variable("split_stern_plane", "Boolean", causality=PAR,
+                          variability=Fmi2Variability.fixed,
+                          description="true (default): port and starboard stern-plane halves on their "
+                                      "own servos, their difference rolls the vehicle; false: one stern "
+                                      "plane, both halves at the mean of their commands, no roll authority")
 
     def _add_input(self, name):
         unit, text, rng = _INPUTS[name]
@@ -113,10 +130,20 @@ class AuvPlant(CheckedSlave):
                           vmin=rng and rng[0], vmax=rng and rng[1])
 
     def initialize(self, start_time):
-        self._model = PlantModel.from_parameters(
-            toward_unadjusted(COEFFICIENT_SETS[int(self.coefficient_set)], float(self.unadjusted_fraction)),
-            **{g: getattr(self, f"scale_{g}") for g in _SCALES})
+        # the initial actuators' declared ranges are the widest envelope; this one's are narrower
+        for name, limit in (("n_0", "n_max"), ("delta_r_0", "fin_max"), ("delta_sp_0", "fin_max"),
+                            ("delta_ss_0", "fin_max")):
+            if abs(getattr(self, name)) > getattr(self, limit):
+                raise ValueError(f"{name} = {getattr(self, name)!r} rejected: past {limit} = "
+                                 f"{getattr(self, limit)!r}")
+        p = toward_unadjusted(COEFFICIENT_SETS[int(self.coefficient_set)], float(self.unadjusted_fraction))
+        p = replace(p, fin_max=float(self.fin_max), n_max=float(self.n_max),
+                    split_stern_plane=bool(self.split_stern_plane))
+        self._model = PlantModel.from_parameters(p, **{g: getattr(self, f"scale_{g}") for g in _SCALES})
         self._x = np.array([getattr(self, f"{name}_0") for name in STATE_NAMES], dtype=float)
+        if not p.split_stern_plane:      # one plane has one position
+            halves = [STATE_NAMES.index("delta_sp"), STATE_NAMES.index("delta_ss")]
+            self._x[halves] = self._x[halves].mean()
 
     def advance(self, t, h):
         u = np.array([getattr(self, name) for name in INPUT_NAMES], dtype=float)

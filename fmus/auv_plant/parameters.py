@@ -131,6 +131,11 @@ class RemusParameters:
     # effective angle of attack above about 12 deg.
     fin_stall: float = 12.0 * DEG
     fin_max: float = 30.0 * DEG       # deflection limit [P] sec 5
+    # [P] splits the stern plane into port and starboard halves, each on its own
+    # servo: their difference rolls the vehicle (lift x fin_arm).  A REMUS with one
+    # stern plane (False) moves both halves together, to the mean of their two
+    # commands, and has no roll authority.
+    split_stern_plane: bool = True
 
     # --- propeller [ADAPT after F21 remus100.py] ------------------------------
     # [P] commands the propeller in rps, 20 rps maximum.  Prestero has only a
