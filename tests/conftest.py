@@ -24,6 +24,13 @@ def toy_fmus(tmp_path_factory):
             for name, script in (("ToyClock", "toy_clock_fmu"), ("ToyFollower", "toy_follower_fmu"))}
 
 
+@pytest.fixture(scope="session")
+def fossen_remus100(tmp_path_factory):
+    """The FossenRemus100 fixture FMU (tests/vehicles): a REMUS the project did not write."""
+    from vehicles import build_fossen_remus100
+    return build_fossen_remus100(tmp_path_factory.mktemp("fossen_remus100"))
+
+
 @pytest.fixture
 def plant_instance(built):
     """An instantiated AuvPlant (fmpy FMU2Slave, logging on) in setup state; freed afterwards."""
