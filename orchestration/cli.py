@@ -295,15 +295,37 @@ def _cmd_analyse(args):
 
 
 def _cmd_identify(args):
+    import math
     import tempfile
-    from .identification import TrialSettings, identify
+    import time
+    from auvdock_fmu_base.vehicle_file import VehicleFileError
+    from .identification import IdentificationError, TrialSettings, format_vehicle, identify
     from .scenarios import build_all
-    with tempfile.TemporaryDirectory(prefix="auvdock_ident_") as tmp:
-        plant = Path(args.plant) if args.plant else build_all(tmp, fmus=["AuvPlant"], scenarios=[])["AuvPlant"]
-        report = identify(plant, args.out, TrialSettings(seed=args.seed))
-    for dof in ("u", "v", "w", "p", "q", "r"):
-        print(f"{dof}: R^2 {report[dof]['r2']:.4f} (fit), {report['held_out']['r2'][dof]:.4f} (held out)")
-    print(f"servos: {report['servo']}")
+    parameters = {}
+    for name, value in args.set:
+        instance, _, var = name.partition(".")
+        if instance != "plant":
+            print(f"error: --set {name}: identify sets the plant's start values (plant.VAR=VALUE)",
+                  file=sys.stderr)
+            return 2
+        parameters[var] = value
+    for flag, value in (("--fin-max", args.fin_max), ("--n-max", args.n_max)):
+        if value is not None and not value > 0.0:
+            print(f"error: {flag} {value}: must be > 0", file=sys.stderr)
+            return 2
+    t0 = time.perf_counter()
+    try:
+        with tempfile.TemporaryDirectory(prefix="auvdock_ident_") as tmp:
+            plant = Path(args.plant) if args.plant else build_all(tmp, fmus=["AuvPlant"], scenarios=[])["AuvPlant"]
+            vehicle = identify(plant, args.out, parameters=parameters, settings=TrialSettings(seed=args.seed),
+                               fin_max=None if args.fin_max is None else math.radians(args.fin_max),
+                               n_max=args.n_max,
+                               progress=lambda stage: print(f"  {stage} ...", file=sys.stderr, flush=True))
+    except (IdentificationError, VehicleFileError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(format_vehicle(vehicle))
+    print(f"identified in {time.perf_counter() - t0:.0f} s")
     print(f"wrote {args.out}")
     return 0
 
@@ -422,12 +444,21 @@ def main(argv=None):
     f.add_argument("--since", type=float, default=40.0, help="report from this time [s] (default 40)")
     f.add_argument("--duration", type=float, default=80.0, help="length of the run [s] (default 80)")
     f.set_defaults(fn=_cmd_floor)
-    i = sub.add_parser("identify", help="identify the SMC's design model from trials of the plant FMU "
-                                        "and write its coefficient module")
+    i = sub.add_parser("identify", help="identify a plant FMU through its interface (envelope trials, "
+                                        "a programme, captive tests) and write its vehicle file")
     i.add_argument("--out", required=True,
-                   help="module to write (the shipped one is fmus/smc_controller/design_coefficients.py)")
-    i.add_argument("--plant", help="AuvPlant.fmu to fly (default: build one)")
-    i.add_argument("--seed", type=int, default=1, help="seed of the trial programme (default 1)")
+                   help="vehicle file to write (JSON; the shipped one is fmus/smc_controller/vehicle.json)")
+    i.add_argument("--plant", help="the plant FMU to fly, with AuvPlant's variable names "
+                                   "(default: build AuvPlant)")
+    i.add_argument("--set", metavar="plant.VAR=VALUE", type=_assignment, action="append", default=[],
+                   help="a start value the plant is flown with, e.g. plant.coefficient_set=1")
+    i.add_argument("--seed", type=int, default=1, help="seed of the trial programme (default 1; "
+                                                       "the held-out one is seed 2)")
+    i.add_argument("--fin-max", type=float, metavar="DEG",
+                   help="the fins' limit [deg], where the FMU's outputs do not show it (replaces "
+                        "the identified one)")
+    i.add_argument("--n-max", type=float, metavar="RPS",
+                   help="the propeller's limit [rps], where the FMU's outputs do not show it")
     i.set_defaults(fn=_cmd_identify)
     pa = sub.add_parser("paths", help="homing-path figures (paper Figs. 3, 4, 13) and SQP vs Dubins")
     pa.add_argument("--out", default="out/paths", help="output folder (default: out/paths)")

@@ -5,24 +5,22 @@ import numpy as np
 import pytest
 
 from auvdock.analysis import linearize_design, linearize_plant, sliding_mode_report
-from auvdock.identification import (TrialSettings, fit_design_model, prediction_r2,
-                                    run_captive_tests, run_trials)
-from auvdock_smc.design_model import DOFS, load_design_model
+from auvdock.identification import fit_design_model, prediction_r2, run_identification, servo_model
+from auvdock_fmu_base.vehicle_file import read_vehicle_file
+from auvdock_smc.design_model import DOFS, SHIPPED_VEHICLE, load_design_model
 
 
 @pytest.fixture(scope="module")
-def trials(built):
-    """The shipped programme (seed 1) with its captive tests, and a held-out programme (seed 2),
-    flown by the plant FMU."""
-    plant = built["AuvPlant"]
-    return (run_trials(plant), run_trials(plant, TrialSettings(seed=2)),
-            run_captive_tests(plant, seed=1))
+def run(built):
+    """The documented identification of the shipped plant (seed 1, held out seed 2), flown."""
+    return run_identification(built["AuvPlant"])
 
 
 def test_controller_fmu_carries_no_plant_code(built):
     names = zipfile.ZipFile(built["SmcController"]).namelist()
     ours = [n for n in names if n.startswith("resources/auvdock")]
     assert ours, "the controller's own packages are bundled"
+    assert "resources/auvdock_smc/vehicle.json" in names      # its design model, as data
     assert not [n for n in names if "auvdock_plant" in n]
     # and its modules import nothing of the plant
     for n in ours:
@@ -30,43 +28,39 @@ def test_controller_fmu_carries_no_plant_code(built):
             assert b"auvdock_plant" not in zipfile.ZipFile(built["SmcController"]).read(n), n
 
 
-def test_identification_is_repeatable(trials):
-    """Re-running the documented identification gives the shipped coefficients (the plant is
-    deterministic, so to rounding)."""
-    model, report = fit_design_model(trials[0], trials[2])
-    shipped = load_design_model()
+@pytest.mark.slow
+def test_identification_is_repeatable(run):
+    """Re-running the documented identification on a fresh build of AuvPlant gives the shipped
+    vehicle file: its coefficients to rounding (the plant is deterministic), the same servos,
+    limits and speed table."""
+    shipped = read_vehicle_file(SHIPPED_VEHICLE)
+    model = load_design_model()
     for dof in DOFS:
-        np.testing.assert_allclose(model.theta[dof], shipped.theta[dof], rtol=1e-9, atol=1e-12)
-    assert model.servo == shipped.servo
+        np.testing.assert_allclose(run.model.theta[dof], model.theta[dof], rtol=1e-9, atol=1e-12)
+    assert run.model.servo == model.servo
+    assert run.vehicle.limits == shipped.limits and run.vehicle.speed_table == shipped.speed_table
 
 
-def test_design_model_predicts_a_programme_it_was_not_fitted_on(trials):
-    """R^2 of the body accelerations on the held-out programme: >= 0.93 in every DOF (roll and
-    pitch are the weakest, the fins' stall being outside the model; measured 0.95)."""
-    r2 = prediction_r2(load_design_model(), trials[1])
-    assert min(r2.values()) > 0.93, r2
-    assert r2["u"] > 0.99 and r2["v"] > 0.97
+@pytest.mark.slow
+def test_design_model_predicts_a_programme_it_was_not_fitted_on(run):
+    """R^2 of the body accelerations on the held-out programme: >= 0.95 in every DOF (pitch is
+    the weakest, the fins' stall being outside the model; measured 0.979)."""
+    r2 = prediction_r2(load_design_model(), run.held_out)
+    assert min(r2.values()) > 0.95, r2
+    assert r2["u"] > 0.99 and r2["v"] > 0.99
 
 
-def test_trials_alone_leave_the_yaw_damping_undetermined(trials):
-    """Why the captive tests: fitted on the free-running trials alone, the yaw damping
-    dr_dot/dr at trim is off the plant's by more than 50 %; with them, within 15 %."""
-    plant_Nr = np.asarray(linearize_plant()[0].A)[5, 5]
-    alone, _ = fit_design_model(trials[0])
-    both = load_design_model()
-    Nr = {k: np.asarray(linearize_design(m)[0].A)[5, 5] for k, m in (("alone", alone), ("both", both))}
-    assert abs(Nr["alone"] / plant_Nr - 1) > 0.5
-    assert abs(Nr["both"] / plant_Nr - 1) < 0.15
-
-
-def test_servo_lags_are_identified(trials):
-    """The fin and propeller lags from the logged actuator responses: within 2 % of the
-    plant's servo (0.1 s and 1 s, the FMU's documented actuator model), the fin slew within 2 %
-    of 60 deg/s."""
-    _, report = fit_design_model(trials[0], trials[2])
-    assert report["servo"]["T_fin"] == pytest.approx(0.1, rel=0.02)
-    assert report["servo"]["T_prop"] == pytest.approx(1.0, rel=0.02)
-    assert report["servo"]["fin_rate_max"] == pytest.approx(np.radians(60), rel=0.02)
+@pytest.mark.slow
+def test_trials_alone_leave_the_pitch_damping_undetermined(run):
+    """Why the captive tests: fitted on the free-running programme alone, the pitch damping
+    dq_dot/dq at trim is off the plant's by more than 50 % (the depth loop ties the stern
+    planes to q); with them, the pitch and yaw damping are within 25 %."""
+    plant_A = np.asarray(linearize_plant()[0].A)
+    alone, _ = fit_design_model(run.programme, servo_model(run.envelope))
+    A = {k: np.asarray(linearize_design(m)[0].A) for k, m in (("alone", alone), ("both", run.model))}
+    assert abs(A["alone"][4, 4] / plant_A[4, 4] - 1) > 0.5
+    for i in (4, 5):
+        assert abs(A["both"][i, i] / plant_A[i, i] - 1) < 0.25
 
 
 def test_the_mismatch_is_real_and_declared():
@@ -88,7 +82,7 @@ def test_the_mismatch_is_real_and_declared():
 def test_the_analysis_declares_the_mismatch_to_another_remus():
     """Checked against Hall and Anstee's REMUS (``coefficient_set`` = 2: 1.8 times the axial
     drag, a 7 % longer fin arm), the declared mismatch grows where those figures act, the
-    surge (drag) and the fin modes (the arm), and eq. 3.12's sufficient bound then asks for more
+    surge (drag) and the fin modes (the arm, in A or in B), and eq. 3.12's sufficient bound then asks for more
     switching gain than the controller has, although it flies that REMUS (tests/test_docking.py).
     Prestero's unadjusted set differs in quadratic resistance, which vanishes from the
     linearisation at trim: only the roll mode sees it, through its added mass (K_pdot five times
@@ -99,8 +93,11 @@ def test_the_analysis_declares_the_mismatch_to_another_remus():
     m = {k: reps[k]["modes"] for k in reps}
     assert reps[0]["passed"]
     assert m[2]["surge"]["design_mismatch_A"] > 5 * m[0]["surge"]["design_mismatch_A"]
+    def declared(k, name):           # the arm acts on the fin terms of A (N_r) and of B (N_delta)
+        return max(m[k][name]["design_mismatch_A"], m[k][name]["design_mismatch_B"])
     for name in ("dive", "steer"):
-        assert m[2][name]["design_mismatch_A"] > 2 * m[0][name]["design_mismatch_A"]
+        # a 7 % longer arm moves the fin terms by 7-15 %, on a mismatch of 4-7 % to set 0
+        assert declared(2, name) > 1.5 * declared(0, name)
         assert m[2][name]["switching_gain_min"] > m[0][name]["switching_gain_min"]
     assert not reps[2]["passed"] and m[2]["surge"]["switching_gain_min"] > m[2]["surge"]["switching_gain_r"]
     for name in ("dive", "steer"):

@@ -10,17 +10,19 @@ a model fitted to trials.  This one is the classical manoeuvring-model form
 with nu_r = nu - [R^T v_c; 0] the velocity through the water and phi the
 regressors of :data:`REGRESSORS`: the lift terms u v, u w, u q, u r (hull and
 fins together), the fin terms u^2 delta, the quadratic drag, the Coriolis
-products, the restoring terms, and the propeller's n|n| and n u.  The inertia
-(rigid body plus added mass) is folded into theta, which is why the model is
-written for the accelerations and not the forces.  The coefficients come
-from :mod:`auvdock_smc.design_coefficients`, written by ``auvdock identify``
-(a documented trial run of the plant FMU, see ``auvdock.identification``).
+products, the restoring terms, the linear damping, and the propeller's n|n|
+and n u (the model form is :mod:`auvdock_fmu_base.vehicle_file`'s).  The
+inertia (rigid body plus added mass) is folded into theta, which is why the
+model is written for the accelerations and not the forces.  The coefficients,
+the servos and the actuator limits come from a vehicle file, written by
+``auvdock identify`` from trials of the plant FMU (``auvdock.identification``);
+the controller ships ``vehicle.json`` beside this module, AuvPlant's.
 
 What this model leaves out, by its structure, and so the SMC's switching
 term and its model-error estimator must take up:
 
 * fin stall (the lift is linear in the deflection);
-* the low-speed linear damping of the plant (negligible above 1 m/s);
+* linear damping that fades with speed (the plant's, negligible above 1 m/s);
 * the exact rotation of the added-mass Coriolis terms in a current;
 * the water's acceleration: a hull of about neutral buoyancy in a long wave
   is carried with the water (the added mass and the Froude-Krylov force
@@ -31,41 +33,22 @@ identified in the same run.
 """
 from dataclasses import dataclass, field
 import math
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from auvdock_fmu_base.integration import integrate_fixed
 from auvdock_fmu_base.kinematics import rotation_zyx_rows
+from auvdock_fmu_base.vehicle_file import DOFS, FEATURES, REGRESSORS, VehicleFileError, read_vehicle_file
 
 __all__ = ["FEATURES", "REGRESSORS", "REGRESSOR_COLUMNS", "DOFS", "ServoModel", "DesignModel", "DesignTrim", "features",
-           "load_design_model"]
+           "SHIPPED_VEHICLE", "design_model_from_vehicle", "load_design_model"]
 
-# Every regressor, by name; nu_r = (u v w p q r), d_r the rudder, d_s = d_sp + d_ss the
-# stern-plane sum, d_rol = d_sp - d_ss the difference, n the propeller [rps].
-FEATURES = ("u|u|", "n|n|", "n+ u", "v r", "w q", "u2 d_r^2", "u2 (d_sp^2 + d_ss^2)", "sin theta",
-            "u v", "u r", "u2 d_r", "v|v|", "r|r|", "u p", "cos theta sin phi",
-            "u w", "u q", "u2 d_s", "w|w|", "q|q|", "cos theta cos phi",
-            "p", "p|p|", "u2 d_rol", "p r", "p q", "v p", "w p", "q r")
+# the vehicle file the controller ships: AuvPlant's, identified through its FMU
+SHIPPED_VEHICLE = Path(__file__).with_name("vehicle.json")
+
 _F = {name: k for k, name in enumerate(FEATURES)}
-
-# The regressors of each degree of freedom: those of the manoeuvring model
-# that the physics puts there (lift, drag, fins, Coriolis products, restoring),
-# plus those of the degrees of freedom the inertia couples to it: the
-# accelerations are M^-1 times the forces, and M couples sway, roll and yaw
-# (z_g, Y_rdot) and surge, heave and pitch (z_g, Z_qdot).
-REGRESSORS = {
-    "u": ("u|u|", "n|n|", "n+ u", "v r", "w q", "u2 d_r^2", "u2 (d_sp^2 + d_ss^2)", "sin theta",
-          "u w", "u q", "u2 d_s"),
-    "v": ("u v", "u r", "u2 d_r", "v|v|", "r|r|", "u p", "cos theta sin phi", "w p",
-          "p", "u2 d_rol", "n|n|"),
-    "w": ("u w", "u q", "u2 d_s", "w|w|", "q|q|", "cos theta cos phi", "v p"),
-    "p": ("p", "u p", "p|p|", "u2 d_rol", "cos theta sin phi", "n|n|", "n+ u", "q r",
-          "u v", "u r", "u2 d_r"),
-    "q": ("u w", "u q", "u2 d_s", "w|w|", "q|q|", "sin theta", "p r", "u|u|", "n|n|"),
-    "r": ("u v", "u r", "u2 d_r", "v|v|", "r|r|", "p q", "p", "u p"),
-}
-DOFS = ("u", "v", "w", "p", "q", "r")
 REGRESSOR_COLUMNS = {dof: np.array([_F[k] for k in names]) for dof, names in REGRESSORS.items()}
 
 
@@ -86,7 +69,8 @@ def features(nu_r, phi, theta, act):
                      u2 * (d_sp * d_sp + d_ss * d_ss), sth,
                      u * v, u * r, u2 * d_r, v * abs(v), r * abs(r), u * p, cth * sphi,
                      u * w, u * q, u2 * (d_sp + d_ss), w * abs(w), q * abs(q), cth * cphi,
-                     p, p * abs(p), u2 * (d_sp - d_ss), p * r, p * q, v * p, w * p, q * r))
+                     p, p * abs(p), u2 * (d_sp - d_ss), p * r, p * q, v * p, w * p, q * r,
+                     u, v, w, q, r, abs(v) * r, abs(w) * q))
 
 
 @dataclass(frozen=True)
@@ -232,7 +216,41 @@ class DesignModel:
         return self.trim_straight_level(n, u)
 
 
-def load_design_model():
-    """The design model the controller ships with (:mod:`auvdock_smc.design_coefficients`)."""
-    from . import design_coefficients as dc
-    return DesignModel({d: tuple(dc.THETA[d]) for d in DOFS}, ServoModel(**dc.SERVO), dc.SOURCE)
+def design_model_from_vehicle(vehicle):
+    """The design model of a :class:`~auvdock_fmu_base.vehicle_file.VehicleFile`: its
+    coefficients, its servos, and its fin and propeller limits."""
+    s = vehicle.servo
+    servo = ServoModel(T_prop=s.T_prop, T_fin=s.T_fin, prop_rate_max=s.prop_rate_max,
+                       fin_rate_max=s.fin_rate_max, n_max=vehicle.n_max, fin_max=vehicle.fin_max)
+    src = vehicle.source
+    return DesignModel({d: vehicle.theta(d) for d in DOFS}, servo,
+                       f"{src.file} ({src.model_name}, sha256 {src.sha256[:12]})")
+
+
+def _read_shipped():
+    try:
+        return read_vehicle_file(SHIPPED_VEHICLE), None
+    except VehicleFileError as exc:
+        return None, exc
+
+
+# Read once, when this module is imported: a process imports it once, from the resources
+# folder of the first FMU instance, and that folder may be gone (a campaign worker's
+# extracted FMU) when a later instance sets up its controller.
+_SHIPPED, _SHIPPED_ERROR = _read_shipped()
+
+
+def load_design_model(path=None):
+    """The design model of the vehicle file at ``path`` (default :data:`SHIPPED_VEHICLE`, as read
+    when this module was imported).
+
+    Raises
+    ------
+    auvdock_fmu_base.vehicle_file.VehicleFileError
+        For a malformed file, naming the field.
+    """
+    if path is not None:
+        return design_model_from_vehicle(read_vehicle_file(path))
+    if _SHIPPED_ERROR is not None:
+        raise _SHIPPED_ERROR
+    return design_model_from_vehicle(_SHIPPED)
