@@ -77,7 +77,7 @@ from typing import Callable, Dict, Optional, Tuple
 import numpy as np
 
 from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
-from auvdock_fmu_base.vehicle_file import (FEATURES, DofFit, Limit, Programme, Recovery, RollAuthority,
+from auvdock_fmu_base.vehicle_file import (FEATURES, ActuatorLimits, DofFit, fin_limit, Limit, Programme, Recovery, RollAuthority,
                                            Servo, SourceFmu, SpeedPoint, SpeedTable, Turn, VehicleFile,
                                            write_vehicle_file)
 from auvdock_smc.design_model import DOFS, REGRESSOR_COLUMNS, REGRESSORS, DesignModel, ServoModel, features
@@ -138,6 +138,8 @@ class Plant:
     actuator_outputs: bool        # it outputs the actual n, delta_r, delta_sp, delta_ss
     command_max: Dict[str, float]  # the largest value each command input may be sent
     initial: Tuple[str, ...]      # the <state>_0 parameters it has
+    # without actuator outputs: the flagged limits [n, fin, fin, fin] of an ideal servo
+    ideal_limits: Optional[Tuple[float, ...]] = None
     # one extracted copy for every instance of the run: pythonfmu's binary does not survive
     # being loaded again from another folder once an instance was freed
     extracted: object = field(default=None, repr=False, compare=False)
@@ -147,10 +149,12 @@ class Plant:
         return self.extracted.name
 
 
-def check_plant(fmu, parameters=None):
+def check_plant(fmu, parameters=None, fin_max=None, n_max=None):
     """The plant FMU's interface, checked: the commands (inputs), the rigid-body states
     (outputs) and their start values (parameters) are needed, the actual actuator positions
-    (outputs, with their start values) are used if present.
+    (outputs, with their start values) are used if present; without them the flags
+    ``fin_max`` [rad] and ``n_max`` [rps] must say the limits, and the servos are taken as
+    ideal (positions = commands within those limits).
 
     Raises
     ------
@@ -183,11 +187,18 @@ def check_plant(fmu, parameters=None):
             need(f"{name}_0", ("parameter",), "the start value of an actual actuator position")
     for name in (parameters or {}):
         need(name, ("parameter", "input"), "given as a start value")
+    ideal = None
+    if not present:
+        if fin_max is None or n_max is None:
+            raise PlantInterfaceError(fmu.name, "n" if n_max is None else "delta_r",
+                                      "the actual actuator positions are not outputs: give the limits "
+                                      "with --fin-max and --n-max")
+        ideal = (n_max, fin_max, fin_max, fin_max)
     initial = tuple(f"{n}_0" for n in (STATES if present else RIGID_BODY_STATES))
     extracted = tempfile.TemporaryDirectory(prefix="auvdock_ident_")
     extract(str(fmu), extracted.name)
     return Plant(fmu, dict(parameters or {}), md.modelName, md.guid, bool(present), cmax, initial,
-                 extracted)
+                 ideal, extracted)
 
 
 def _sha256(path):
@@ -263,7 +274,7 @@ def _getter(inst, plant):
     return lambda t: np.r_[get(t), np.full(len(ACTUATOR_STATES), np.nan)]
 
 
-def fly(plant, name, commands, duration, step, start, watch=Watch(), until=None, limits=None):
+def fly(plant, name, commands, duration, step, start, watch=Watch(), until=None):
     """Fly one trial from a reset: ``commands(t, y) -> [n, d_r, d_sp, d_ss]`` each step.
 
     Parameters
@@ -271,9 +282,9 @@ def fly(plant, name, commands, duration, step, start, watch=Watch(), until=None,
     start : sequence of 16 floats     the initial state (STATES order)
     watch : Watch                     the box the trial must stay in
     until : callable (t, x_rows) -> bool, optional   stop early once true
-    limits : sequence of 4 floats, optional
-        Without actuator outputs, the actual positions are logged as the commands clipped to
-        these (the ideal servo the flags describe).
+
+    Without actuator outputs, the actual positions are logged as the commands clipped to the
+    flagged limits (``plant.ideal_limits``: an ideal servo).
 
     Raises
     ------
@@ -297,21 +308,30 @@ def fly(plant, name, commands, duration, step, start, watch=Watch(), until=None,
                     raise TrialDiverged(name, t, problem, _log(name, ts, xs, cs, step))
                 c = np.asarray(commands(t, y), float)
                 if not plant.actuator_outputs:
-                    y[12:16] = np.clip(c, -np.asarray(limits), np.asarray(limits))
-                ts.append(t)
-                xs.append(y)
-                cs.append(c)
-                if (until is not None and until(t, xs)) or k == steps:
+                    y[12:16] = np.clip(c, -np.asarray(plant.ideal_limits), np.asarray(plant.ideal_limits))
+                if _record(ts, xs, cs, t, y, c, until) or k == steps:
                     break
-                inst.set_values(dict(zip(COMMANDS, c)), t)
-                inst.call("fmi2DoStep", t, inst.fmu.doStep, currentCommunicationPoint=t,
-                          communicationStepSize=step)
+                _step(inst, c, t, step)
         except CosimError as exc:
             raise TrialDiverged(name, exc.time, "the FMU failed: " + (" | ".join(exc.messages) or str(exc)),
                                 _log(name, ts, xs, cs, step)) from None
     finally:
         inst.close()
     return _log(name, ts, xs, cs, step)
+
+
+def _record(ts, xs, cs, t, y, c, until):
+    """Log one sample; whether ``until`` says the trial is over."""
+    ts.append(t)
+    xs.append(y)
+    cs.append(c)
+    return until is not None and until(t, xs)
+
+
+def _step(inst, c, t, h):
+    """The commands ``c`` set and one step of h taken from t (the FMU's own time)."""
+    inst.set_values(dict(zip(COMMANDS, c)), t)
+    inst.call("fmi2DoStep", t, inst.fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
 
 
 def _log(name, ts, xs, cs, step):
@@ -347,14 +367,9 @@ def bench(plant, name, commands, duration, step, hull, until=None, segment=0.5):
                     get, local = get or _getter(inst, plant), 0.0
                 y = get(local)
                 c = np.asarray(commands(t, y), float)
-                ts.append(t)
-                xs.append(y)
-                cs.append(c)
-                if (until is not None and until(t, xs)) or k == steps:
+                if _record(ts, xs, cs, t, y, c, until) or k == steps:
                     break
-                inst.set_values(dict(zip(COMMANDS, c)), local)
-                inst.call("fmi2DoStep", local, inst.fmu.doStep, currentCommunicationPoint=local,
-                          communicationStepSize=step)
+                _step(inst, c, local, step)
                 local = (k % per + 1) * step
                 act = np.asarray(get(local), float)[12:16]
         except CosimError as exc:
@@ -432,7 +447,7 @@ class TrialSettings:
 
 
 @dataclass(frozen=True)
-class Envelope:
+class Envelope(ActuatorLimits):
     """What the envelope trials found (:func:`identify_envelope`)."""
 
     limits: Dict[str, Limit]
@@ -446,14 +461,6 @@ class Envelope:
     # the state at the end of each speed-table level, n -> 16 states: where trials at that
     # speed start from, near the hull's own trim
     trims: Dict[float, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
-
-    @property
-    def fin_max(self):
-        return min(min(-self.limits[a].lower, self.limits[a].upper) for a in ACTUATOR_STATES[1:])
-
-    @property
-    def n_max(self):
-        return self.limits["n"].upper
 
     @property
     def n_min(self):
@@ -914,9 +921,6 @@ def identify_envelope(plant, settings=TrialSettings(), fin_max=None, n_max=None)
         fin_log, far_fin = _limits_trial(plant, settings, "fin")
         prop_log, far_n = _limits_trial(plant, settings, "n")
         logs.update({fin_log.name: fin_log, prop_log.name: prop_log})
-    elif fin_max is None or n_max is None:
-        raise PlantInterfaceError(plant.fmu.name, "delta_r" if fin_max is None else "n",
-                                  "no actual actuator positions are output: give --fin-max and --n-max")
     for name, col in (("n", _IDX["n"]), ("delta_r", _IDX["delta_r"]), ("delta_sp", _IDX["delta_sp"]),
                       ("delta_ss", _IDX["delta_ss"])):
         flag, flag_name = (n_max, "--n-max") if name == "n" else (fin_max, "--fin-max")
@@ -932,7 +936,7 @@ def identify_envelope(plant, settings=TrialSettings(), fin_max=None, n_max=None)
         (upper, f_up, how_up), (lower, f_lo, how_lo) = sides
         limits[name] = Limit(lower=lower, upper=upper, found=f_up if f_up == f_lo else "given",
                              how=how_up if how_up == how_lo else f"upper {how_up}; lower {how_lo}")
-    fin_lim = min(min(-limits[a].lower, limits[a].upper) for a in ACTUATOR_STATES[1:])
+    fin_lim = fin_limit(limits)
     n_lim = limits["n"].upper
     lims4 = (n_lim, fin_lim, fin_lim, fin_lim)
 
@@ -1225,7 +1229,7 @@ def run_identification(plant_fmu, *, parameters=None, settings=TrialSettings(), 
     PlantInterfaceError, TrialDiverged, IdentificationError
     """
     say = progress or (lambda text: None)
-    plant = check_plant(plant_fmu, parameters)
+    plant = check_plant(plant_fmu, parameters, fin_max=fin_max, n_max=n_max)
     say("envelope trials")
     env = identify_envelope(plant, settings, fin_max=fin_max, n_max=n_max)
     say("programme")

@@ -39,7 +39,7 @@ from typing import Dict, Optional, Tuple
 __all__ = ["FORMAT", "VERSION", "DOFS", "FEATURES", "REGRESSORS", "ACTUATORS", "VehicleFileError",
            "SourceFmu", "Programme", "DofFit", "Limit", "Servo", "RollAuthority", "SpeedPoint", "SpeedTable",
            "Turn", "Recovery",
-           "VehicleFile", "read_vehicle_file", "write_vehicle_file", "vehicle_from_json", "vehicle_to_json"]
+           "VehicleFile", "ActuatorLimits", "fin_limit", "read_vehicle_file", "write_vehicle_file", "vehicle_from_json", "vehicle_to_json"]
 
 FORMAT = "auvdock-vehicle"
 VERSION = 1
@@ -218,8 +218,27 @@ class Recovery:
     how: str = ""
 
 
+def fin_limit(limits):
+    """The deflection every fin of ``limits`` (actuator -> Limit) reaches both ways [rad]."""
+    return min(min(-limits[a].lower, limits[a].upper) for a in ACTUATORS[1:])
+
+
+class ActuatorLimits:
+    """``fin_max`` and ``n_max`` of a class with a ``limits`` table (actuator -> Limit)."""
+
+    @property
+    def fin_max(self):
+        """The smallest fin limit, either side [rad]: every fin can reach +-fin_max."""
+        return fin_limit(self.limits)
+
+    @property
+    def n_max(self):
+        """The propeller's forward limit [rps]."""
+        return self.limits["n"].upper
+
+
 @dataclass(frozen=True)
-class VehicleFile:
+class VehicleFile(ActuatorLimits):
     """Everything ``auvdock identify`` found about one plant FMU (module docstring)."""
 
     source: SourceFmu
@@ -243,15 +262,6 @@ class VehicleFile:
         """The coefficients of ``dof`` in the order of ``REGRESSORS[dof]``."""
         return tuple(self.coefficients[dof][name] for name in REGRESSORS[dof])
 
-    @property
-    def fin_max(self):
-        """The smallest fin limit, either side [rad]: every fin can reach +-fin_max."""
-        return min(min(-self.limits[a].lower, self.limits[a].upper) for a in ACTUATORS[1:])
-
-    @property
-    def n_max(self):
-        """The propeller's forward limit [rps]."""
-        return self.limits["n"].upper
 
 
 def _check_semantics(v):

@@ -37,6 +37,23 @@ def _water_ramped(u, dt):
     return u
 
 
+def _unit(name):
+    base = name[:-2] if name.endswith("_0") else name
+    return _UNITS.get(base, "m/s2" if "_dot_" in base else "m/s")
+
+
+def _variables(slave):
+    """(name, causality, add_variable keywords) of every variable but the sub-step, in the
+    order AuvPlant's interface lists them: inputs, state outputs, their start values."""
+    rows = [(name, IN, {"description": _TEXT.get(name, f"{name.replace('_', ' ')}, NED earth frame")})
+            for name in INPUT_NAMES]
+    rows += [(name, OUT, {"description": _TEXT.get(name, f"{name}, body frame (u..r) or NED (X..psi)"),
+                          "depends_on": [f"{name}_0"], "getter": (lambda i=i: slave._x[i])})
+             for i, name in enumerate(STATE_NAMES)]
+    rows += [(f"{name}_0", PAR, {"description": f"initial {name}"}) for name in STATE_NAMES]
+    return rows
+
+
 class FossenRemus100(CheckedSlave):
     """Fossen's REMUS 100 (spheroid hull, one stern plane, fins +-15 deg) as AuvPlant's interface."""
 
@@ -48,17 +65,10 @@ class FossenRemus100(CheckedSlave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._x = np.zeros(len(STATE_NAMES))
-        for name in INPUT_NAMES:
-            setattr(self, name, 0.0)
-            self.add_variable(name, causality=IN, unit=_UNITS.get(name, "m/s2" if "_dot_" in name else "m/s"),
-                              description=_TEXT.get(name, f"{name.replace('_', ' ')}, NED earth frame"))
-        for i, name in enumerate(STATE_NAMES):
-            self.add_variable(name, causality=OUT, unit=_UNITS[name], depends_on=[f"{name}_0"],
-                              description=_TEXT.get(name, f"{name}, body frame (u..r) or NED (X..psi)"),
-                              getter=lambda i=i: self._x[i])
-        for name in STATE_NAMES:
-            setattr(self, f"{name}_0", 0.0)
-            self.add_variable(f"{name}_0", causality=PAR, unit=_UNITS[name], description=f"initial {name}")
+        for name, causality, extra in _variables(self):
+            if causality != OUT:
+                setattr(self, name, 0.0)
+            self.add_variable(name, causality=causality, unit=_unit(name), **extra)
         self.sub_step = 0.02
         self.add_variable("sub_step", causality=PAR, unit="s", vmin=1e-4, vmax=0.1,
                           description="RK4 integration sub-step inside each communication step")
