@@ -11,36 +11,42 @@ the controller gets no plant code and no plant coefficient.  Any FMU with
 AuvPlant's variable names can be identified (:func:`check_plant`).
 
 1. **The envelope** (:func:`identify_envelope`), each a named trial from a
-   reset, logged at the actuators' outputs:
+   reset, logged at the actuators' outputs, in this order:
 
-   * ``fin-limits``, ``propeller-limits``: every fin, then the propeller,
-     commanded far past any plausible limit each way and held; the position
-     where the logged actual position settles is that side's limit (a flag
-     gives it where the FMU's outputs do not show it).  The step's first
-     slew, against what the lag would give, shows a rate limit;
-   * ``servo-steps``: steps within the limits; the lag T of each servo from
-     the exact first-order update a_{k+1} = c + (a_k - c) e^{-h/T};
-   * ``speed-table``: straight and level at propeller speeds from 25 % to
-     100 % of the limit, each held until steady: the speed each rps gives;
-   * ``fin-sweep``: captive steps from straight flight at cruise with the
-     rudder, then the stern planes, at 10 % to 100 % of the limit: the
-     largest deflection at which the fin's moment stays within 10 % of
-     linear (past it the fin stalls, which the design model leaves out);
-   * ``turn-port``, ``turn-starboard``: the rudder at its limit, depth held,
-     until 1.5 turns: the steady turning radius (a circle fitted to the track);
+   * ``fin-limits``, ``propeller-limits`` (on the :func:`bench`: the hull held
+     in straight flight): every fin, then the propeller, commanded far past any
+     plausible limit each way and held until the logged actual position
+     settles; where it settles is that side's limit (a flag gives it where the
+     FMU's outputs do not show it).  The first slew of each far step, against
+     what the lag alone would give, shows a rate limit;
+   * ``servo-steps`` (bench): steps within the limits; the lag T of each servo
+     from the exact first-order update a_{k+1} = c + (a_k - c) e^{-h/T};
+   * ``fin-sweep``: captive steps from straight flight with the rudder, then
+     the stern planes, at 10 % to 100 % of the limit: the largest deflection at
+     which the fin's moment stays within 10 % of linear (past it the fin
+     stalls, which the design model leaves out);
+   * ``speed-table``: straight and level at 40 % to 100 % of the propeller
+     limit, each held until steady: the speed each rps gives (and the lowest
+     speed the hull can be held level at, if it cannot at 40 %);
    * ``differential``: straight flight with the stern-plane halves commanded
      apart in random steps; whether they split, and the roll acceleration per
-     u^2 (delta_sp - delta_ss), with its t-statistic: roll authority.
+     u^2 (delta_sp - delta_ss), with its t-statistic: roll authority;
+   * ``turn-port``, ``turn-starboard``: the rudder at its limit, depth held,
+     until 1.5 turns: the steady turning radius (a circle fitted to the track);
+   * ``yaw-recovery``, ``pitch-recovery``: the largest yaw rate and pitch the
+     trials autopilot brings the vehicle back from (:func:`_recovery`).
 
 2. **The programme** (:func:`trial_programme`), scaled to that envelope: legs
    of 60 s at 70, 40, 100, 55 and 85 % of the propeller limit; on each a
-   trials autopilot (PD on pitch, depth, heading and, with roll authority,
-   roll) keeps the vehicle in a box while zig-zags in heading (+-30 deg, each
-   held 8 s or as long as the vehicle needs to swing it at its turn rate),
-   steps in depth (+-3 m every 20 s) and random steps of every fin (up to
-   2/3 of the fins' linear range) and of the propeller (+-15 % of its limit)
-   excite it.  No command leaves the fins' linear range or the propeller's
-   limit.  A second programme, on another seed, is held out.
+   trials autopilot (yaw rate under heading, pitch under depth and, with roll
+   authority, roll) keeps the vehicle in a box while zig-zags in heading
+   (+-30 deg, each held 8 s or as long as the vehicle needs to swing it at its
+   turn rate), steps in depth (+-3 m every 20 s) and random steps of every fin
+   (up to 2/3 of the fins' linear range) and of the propeller (+-15 % of its
+   limit) excite it.  No fin command leaves the linear range, no reference the
+   recovered yaw rate or pitch.  A second programme, on another seed, is held
+   out; if either leaves its box, both are flown again at half the
+   excitation, and so on (:func:`_programmes`).
 
 3. **Captive tests** (:func:`run_captive_tests`): free-running trials leave
    the lateral coefficients ill-determined (in a turn v, r and the rudder move
