@@ -78,7 +78,7 @@ import hashlib
 import math
 from pathlib import Path
 import tempfile
-from typing import Callable, Dict, Optional, Tuple
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 
