@@ -436,7 +436,7 @@ class TrialSettings:
     pitch_damping: float = 1.5
     captive_tests: int = 3000
     captive_step: float = 0.005     # [s]
-    captive_spread: float = 1.5     # captive states within this times the flown 99.5th percentile
+    captive_spread: float = 1.0     # captive states within this times the flown 99.5th percentile
     # the envelope trials
     bench_hold: float = 30.0        # longest hold of each side of a limit trial [s]
     bench_step: float = 0.02        # [s]

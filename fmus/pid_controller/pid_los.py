@@ -41,26 +41,26 @@ class PidGains:
     control effectiveness b at the present speed."""
 
     u_design: float = 2.0          # [m/s] speed of the linearisation the gains come from
-    n_per_speed: float = 7.58      # [rps/(m/s)] propeller speed of straight flight, fed forward
+    n_per_speed: float = 7.57      # [rps/(m/s)] propeller speed of straight flight, fed forward
     surge_kp: float = 3.2          # [rps/(m/s)]
     surge_ki: float = 2.7          # [rps/m]
     lookahead: float = 8.0         # [m] ILOS lookahead distance Delta, horizontal
     ilos_sigma: float = 0.5        # ILOS integral gain (Fossen's kappa/sigma)
     lookahead_z: float = 8.0       # [m] ILOS lookahead distance, vertical
     ilos_sigma_z: float = 0.5
-    yaw_b: float = -2.8            # [1/s^2 per rad] r' per rudder angle at u_design
-    yaw_a: float = -0.618          # [1/s] r' per r
+    yaw_b: float = -2.77           # [1/s^2 per rad] r' per rudder angle at u_design
+    yaw_a: float = -0.714          # [1/s] r' per r
     yaw_omega: float = 1.0         # [rad/s] closed-loop heading poles (three-fold)
     # share of the heading loop's integral kept: the ILOS integral already takes out a steady
     # cross-track error, and two integrators in the lateral loop ran a +-3.5 deg, 16 s yaw
     # limit cycle in the lane change (0.14 m of e_Y from 40 s)
     yaw_ki_share: float = 0.0
-    pitch_b: float = -2.62         # [1/s^2 per rad] q' per mean stern-plane angle at u_design
-    pitch_a: float = -0.601        # [1/s] q' per q
-    pitch_k: float = -0.735        # [1/s^2] q' per theta (restoring)
+    pitch_b: float = -2.70         # [1/s^2 per rad] q' per mean stern-plane angle at u_design
+    pitch_a: float = -0.543        # [1/s] q' per q
+    pitch_k: float = -0.722        # [1/s^2] q' per theta (restoring)
     pitch_omega: float = 1.0       # [rad/s]
-    roll_b: float = 6.90           # [1/s^2 per rad] p' per stern-plane difference at u_design
-    roll_a: float = -1.099         # [1/s] p' per p
+    roll_b: float = 6.96           # [1/s^2 per rad] p' per stern-plane difference at u_design
+    roll_a: float = -1.335         # [1/s] p' per p
     roll_k: float = -24.4          # [1/s^2] p' per phi (restoring)
     roll_zeta: float = 0.7         # closed-loop roll damping ratio (PD: damping only)
     fin_max: float = math.radians(30.0)
