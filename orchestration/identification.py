@@ -56,10 +56,11 @@ AuvPlant's variable names can be identified (:func:`check_plant`).
    towing tank breaks that with a planar-motion mechanism; here, short steps
    from random states, each from a reset with the actuators held, so every
    regressor varies independently.  The states are drawn within what the
-   programme flew (1.5 times the 99.5th percentile of each): captive tests far
+   programme flew (up to the 99.5th percentile of each): captive tests far
    outside the flown envelope weight the fit toward motions the vehicle never
    makes (on a vehicle that rolls 0.7 deg the tests at +-17 deg drove the
-   roll fit's held-out R^2 to -3).
+   roll fit's held-out R^2 to -3), and sharper turns than flown stall the fins
+   (drawn 1.5 times wider, the shipped hull's yaw damping came out 21 % high).
 
 4. **The fit** (:func:`fit_design_model`): per degree of freedom, ordinary
    least squares on the regressors of ``REGRESSORS`` (the plane's
