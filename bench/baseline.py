@@ -22,7 +22,8 @@ import tomllib
 
 ROOT = Path(__file__).resolve().parent.parent
 
-# The code as it was before the real-time work (issue 9), for the ratios in the README.
+# The revision without anytime planning or the vectorised plant, against which the benches
+# measure their speed-ups (the ratios in the README).
 BASELINE_REF = "d614854"
 
 

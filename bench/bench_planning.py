@@ -9,10 +9,10 @@ Run:  python bench/bench_planning.py [--baseline REF | --no-baseline] [--random 
   the homing-docking run (paper Fig. 5, every re-plan included);
 * the plans sliced as the controller runs them (``slice_work`` per 10 Hz step):
   steps per plan and the worst step's planning time;
-* the baseline revision (default: the code before the real-time work) on the
+* the baseline revision (default: the one without anytime planning) on the
   8 standard poses, in a subprocess, in the same run.
 
-Targets (issue 9): median <= 20 ms and worst <= 100 ms per plan, a stage-1
+Targets (plans spread over 10 Hz steps): median <= 20 ms and worst <= 100 ms per plan, a stage-1
 prediction <= 100 ms, lengths no worse than the baseline's.
 """
 import argparse

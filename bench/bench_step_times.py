@@ -5,12 +5,12 @@ Run:  python bench/bench_step_times.py [--baseline REF | --no-baseline] [--scena
 For each scenario it prints, per FMU, the median, 99th percentile and worst
 doStep, and the real-time factor of the run: simulated seconds per wall second
 of the stepping loop (master, data exchange and all FMUs included; the set-up,
-from instantiation to the end of initialisation, is printed beside it).  The baseline (default: the code before
-the real-time work) is built from git and timed in the same run, so the
+from instantiation to the end of initialisation, is printed beside it).  The baseline (default: the revision
+without anytime planning, bench/baseline.py) is built from git and timed in the same run, so the
 ratios compare like with like on a shared, noisy machine.  Each run goes to a
 subprocess of its own: two builds of our FMUs cannot share one process.
 
-Targets (issue 9): controller worst <= 20 ms and p99 <= 5 ms; plant alone >= 60x
+Targets (a 10 Hz controller's budget): controller worst <= 20 ms and p99 <= 5 ms; plant alone >= 60x
 real time, docking >= 40x, the whole homing-docking >= 30x.
 """
 import argparse
@@ -24,7 +24,7 @@ import numpy as np
 from baseline import BASELINE_REF, build_revision, exit_now, print_checks, run_json
 
 SCENARIOS = ("turning-circle", "lane-change", "docking", "docking-retry", "homing-docking")
-# on the Navigation FMU (issue 11 B) or the PID autopilot (issue 12); not in older revisions:
+# on the Navigation FMU or the PID autopilot, which the baseline revision does not have:
 # time them with --no-baseline
 NAVIGATED = ("lane-change-nav", "docking-nav", "homing-docking-nav", "lane-change-pid", "docking-pid",
              "homing-docking-pid")

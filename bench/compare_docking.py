@@ -5,8 +5,8 @@ Run:  python bench/compare_docking.py [--baseline REF] [--phases 8]
 The ``docking`` scenario through the three FMUs at 0.1 and 0.2 m/s of
 current, the launcher's heave phase varied over ``--phases`` values (the
 scenario's start is made for phase 0), and ``homing-docking`` at both
-currents.  For each run: captured (the launcher's judgement; a revision
-before issue 10 has none, and its controller's claim is shown), the time, the attempts, and the nose's
+currents.  For each run: captured (the launcher's judgement; for a revision
+whose launcher has no judge, its controller's claim is shown), the time, the attempts, and the nose's
 offset from the docking axis computed from the plant's own pose (not the
 controller's claim).  Each revision runs in its own subprocess: two builds of
 our FMUs cannot share one process, and that subprocess imports none of our
@@ -67,7 +67,7 @@ def run_cases(ssps, todo):
     for case, (scenario, stop, over) in todo.items():
         res = simulate(read_ssp(ssps[scenario]), SimulationSettings(stop_time=stop, parameters=over))
         m = docking_metrics(res)
-        # the station's judgement where the revision has one (issue 10), else the controller's claim
+        # the station's judgement where the revision has one, else the controller's claim
         out[case] = {"docked": m.get("captured", m.get("docked")),
                      "t": m.get("t_captured_s", m.get("t_docked_s")), "attempts": m["docking_attempts"],
                      "first_nose_offset_m": _nose_offset(res)}

@@ -156,8 +156,8 @@ def run_trials(plant_fmu, settings=TrialSettings(), start_speed=1.8):
 
 
 # half-widths of the captive tests' states about straight flight, and the surge range
-# (twice these put the fins past their stall in many tests: the fitted fin
-# effectiveness came out 20 % low)
+# (twice these would put the fins past their stall in many tests, and the fitted fin
+# effectiveness would come out 20 % low)
 CAPTIVE_RANGES = dict(u=(0.8, 2.6), v=0.15, w=0.15, p=0.15, q=0.15, r=0.2, phi=0.3, theta=0.35,
                       n=(5.0, 20.0), fins=7.5 * _DEG)
 

@@ -262,8 +262,7 @@ def _navigated(make_system, name):
         nav = Component("navigation", "resources/Navigation.fmu",
                         fmu_connectors(fmu_paths["Navigation"]), params)
         # the navigation's estimate of the water's acceleration lags a swell too far to be
-        # fed forward: on the same 300 envelope.toml draws the SMC captured 65.3 % at the
-        # first attempt with follow_flow, 69.7 % without (issue 10 C, third pass)
+        # fed forward: it costs first attempts (docs/design/navigation-filter.md, told the swell)
         ctrl.parameters["follow_flow"] = False
         wires = [c for c in system.connections
                  if not (c.end_element == "controller" and c.end_connector in NAVIGATED)]
@@ -486,8 +485,7 @@ def _docking_campaign_config(s):
         if s.get("wave_amplitude", 0.0) > 0.0:
             # the swell's period and direction from a sea-state report (the support ship's wave
             # buoy), as the heave's period; the water filter then models the orbital velocity
-            # (auvdock_navigation.estimator): 100 envelope.toml draws, 69 -> 89 % at the first
-            # attempt, 88 -> 100 % within 3, median miss 24.2 -> 12.8 cm
+            # instead of lagging it (auvdock_navigation.estimator, docs/design/navigation-filter.md)
             over["navigation.wave_period"] = over["launcher.wave_period"]
             over["navigation.wave_direction"] = over["launcher.wave_direction"] % (2 * math.pi)
     start = s.get("start", "docking")
@@ -525,9 +523,8 @@ def _docking_campaign_config(s):
     elif "navigation.wave_period" in over:
         # told the swell, the navigation estimates the water's rate without the constant-
         # velocity filter's lag, and the SMC takes it forward as on the truth (its -nav SSPs
-        # leave follow_flow off: without a swell the filter's rate is only noise).  On 100
-        # envelope.toml draws (seed 10): median miss 12.8 -> 7.1 cm, 89 and 88 % at the first
-        # attempt (issue 11 C)
+        # leave follow_flow off: without a swell the filter's rate is only noise); it halves
+        # the median miss at the same first-attempt captures (docs/design/navigation-filter.md)
         over["controller.follow_flow"] = True
     if start == "docking" and "navigation.wave_period" in over:
         # a docking start stands for the end of a homing, whose water filter has had minutes to

@@ -53,8 +53,8 @@ def test_the_approach_gains_cut_the_swell_miss_of_a_homing(approach_runs):
     assert all(r["first_attempt_captured"] for r in rows)
     fast = np.array([r["first_nose_miss"] for r in rows], float)
     same = np.array([r["first_nose_miss"] for r in approach_runs["same"]], float)
-    # measured on these 20: median 1.7 against 2.4 cm, better in 15 of 20
-    # (over 1000 envelope runs the homing starts went 3.5 -> 2.8 cm)
+    # measured on these 20: median 1.7 against 2.4 cm, better in 15 of 20 (the campaign's
+    # figures are in docs/design/tuning-rationale.md)
     assert np.median(fast) <= 0.85 * np.median(same), (fast, same)
     assert np.sum(fast < same) >= 12, (fast, same)
     assert np.all(fast <= 0.05)                     # paper-grade, every one

@@ -2,7 +2,7 @@
 
 Success is the launcher's judgement (``captured``, from the plant's pose), never the
 controller's own ``docked``; the two must agree in these runs.
-Targets: captured at the first pass (within 40 % of the 4.2 s the approach takes), with the nose within
+Targets: captured at the first approach (within 40 % of the 4.2 s the approach takes), with the nose within
 5 cm of the launcher's axis (the paper's accuracy), at 0.1 and 0.2 m/s of current; the phases in their order.  The
 paper's "path error < 5 cm after the first 10 s" cannot apply to ``docking``: the approach from
 10 m in front ends in under 5 s; the README reports its path error.
@@ -68,7 +68,7 @@ def test_wired_by_name_across_three_fmus(built):
 def test_docks_within_5_cm_with_the_stages_in_order(case, runs):
     res, m = runs(case)
     # 10 m to the cage less the nose's 0.611 m at u_dock = 2.2 m/s is 4.3 s: docked at the
-    # first pass, within a 40 % margin (the runs stop at 20 s, so this bound can fail)
+    # first approach, within a 40 % margin (the runs stop at 20 s, so this bound can fail)
     assert m["captured"] and m["t_captured_s"] <= 1.4 * (10.0 - NOSE_OFFSET) / 2.2
     assert m["capture_attempts"] == 1 and m["nose_miss_m"] <= NOSE_TOLERANCE
     assert not m["judge_disagrees"]

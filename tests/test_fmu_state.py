@@ -244,7 +244,7 @@ def _payloads(marker):
 def test_a_state_naming_a_global_function_is_refused_and_runs_nothing(controller, controller_recording,
                                                                        tmp_path):
     """The blob that decoded ``...state_codec:json.codecs.builtins.exec`` (and ``os.system``) to
-    the function: in the old format, refused by its version; as a field of a state of this
+    the function: in an object-graph format (version 1), refused by its version; as a field of a state of this
     format, refused naming the field.  The state is kept and nothing is looked up."""
     blob, inputs, names, k = _mid_plan(controller, controller_recording)
     reference = stepped(controller, k * H, H, inputs[k:k + 5], names)
@@ -266,8 +266,8 @@ def test_a_state_naming_a_global_function_is_refused_and_runs_nothing(controller
 
 def test_a_partial_of_exec_in_place_of_a_method_is_refused_and_never_runs(controller, controller_recording,
                                                                           tmp_path):
-    """``_advance_plan = partial(exec, code)`` on the guidance, which the old format restored into
-    its __dict__ and ran at the next step: a field the guidance's state does not declare,
+    """``_advance_plan = partial(exec, code)`` on the guidance, which an object-graph format (version 1)
+    would restore into its __dict__ and run at the next step: a field the guidance's state does not declare,
     refused by name, and the code, which would create a file, never runs."""
     blob, inputs, names, k = _mid_plan(controller, controller_recording)
     marker = tmp_path / "ran"

@@ -95,7 +95,7 @@ def test_a_debiased_far_fix_is_not_short():
 def test_the_attitude_noise_turns_a_fix_about_each_angle_s_own_axis(rel_body, attitude):
     """A body fix turned to NED by a noisy AHRS attitude: its spread is what the filter takes
     for it.  The heading's 0.3 deg moves a fix dead ahead only sideways; its depth moves by the
-    pitch's 0.1 deg (taken as the largest noise about every axis, it was 3 times too wide)."""
+    pitch's 0.1 deg (the largest noise taken about every axis would be 3 times too wide)."""
     from auvdock_fmu_base.kinematics import rotation_zyx
     rel_body, attitude = np.array(rel_body), np.array(attitude)
     eta = np.r_[0.0, 0.0, 10.0, attitude]
@@ -336,8 +336,8 @@ def test_the_swell_prior_believes_the_water_at_the_vehicle_as_well_as_it_knows_i
 def test_the_heave_prior_holds_the_excursion_within_its_spread(navigation, z_mean, expected_error):
     """A docking start at the crest of a 0.45 m heave, with what a homing leaves (the heave known
     within 0.1 m): the mean depth's first estimate is within 3 sigma of the truth, as the
-    station's position is.  It used to take the excursion as 0 whatever it was (0.45 m off,
-    with a prior of 0.1 m).  A mean input left unwired (0: 10 m off) falls back to that."""
+    station's position is (the excursion taken as 0 would be 0.45 m off, with a prior of
+    0.1 m).  A mean input left unwired (0: 10 m off) falls back to that 0."""
     w = 2 * math.pi / 7.0
 
     def truth(t):
@@ -529,7 +529,7 @@ def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
     0.5 degree off (AHRS bias).  A fix turned to NED by the biased heading is off the true
     line of sight by b - b_hat, 5 cm across at that range.  Told the bias exactly, the filter
     must see no innovation: the station relative to the vehicle within 3 mm, and the bias
-    estimate within 0.03 degree (the update once counted b_hat twice: 3.6 cm off).  Starting
+    estimate within 0.03 degree (an update that counts b_hat twice is 3.6 cm off).  Starting
     from b_hat = 0 (prior 0.5 degree), the fixes alone must find b (a wrong sign in the
     column drives b_hat to -b).  Checked on the estimator itself: the
     bias estimate is not an FMU output."""

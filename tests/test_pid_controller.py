@@ -1,4 +1,4 @@
-"""The PID/ILOS baseline autopilot (issue 12): the same interface as the SMC, its gains from the
+"""The PID/ILOS baseline autopilot: the same interface as the SMC, its gains from the
 design model, and the lane change and the docking through the FMUs."""
 import math
 import zipfile

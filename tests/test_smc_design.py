@@ -92,9 +92,8 @@ def test_on_an_axis_approach_the_dive_mode_slides_on_the_approach_gains(ctrl):
 def test_each_approach_gathers_its_own_integral_states():
     """The integral states hold the steady error of the flight they were gathered on.  Near
     its line (inside e_int) a controller 5 cm off in Y and Z integrates; when the host starts
-    another approach they restart from zero, and gather again.  Carried from a homing into
-    its approach in a swell they had wound up: 120 homing starts of envelope.toml at
-    e_int = 0.25 m missed by 3.8 cm (median), 2.9 cm restarted."""
+    another approach they restart from zero, and gather again: carried from a homing into
+    its approach in a swell, they would hold the homing's wound-up error."""
     c = SlidingModeController()
     ref = LineReference(2.0, 0.0, 10.0)
     y = np.r_[2.0, np.zeros(5), 0.0, 0.05, 10.05, 0.0, 0.0, 0.0]

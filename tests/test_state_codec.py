@@ -150,8 +150,8 @@ def test_a_header_that_is_not_a_state_of_this_fmu_is_refused(text, named):
         decode_state(_HEAD.pack(MAGIC, VERSION, len(head)) + head, Record, "Toy")
 
 
-def test_the_old_formats_attack_blobs_are_refused_without_a_lookup():
-    """The global lookup and partial(exec) of the earlier format, as version 1 and as version 2
+def test_object_graph_attack_blobs_are_refused_without_a_lookup():
+    """The global lookup and partial(exec) of an object-graph format, as version 1 and as version 2
     entries: refused, and nothing named is looked up or run."""
     exec_global = {"global": "auvdock_fmu_base.state_codec:json.codecs.builtins.exec"}
     partial = {"id": 1, "partial": exec_global, "args": {"tuple": ["raise SystemExit('ran')"]},

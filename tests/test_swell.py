@@ -1,4 +1,4 @@
-"""Docking in a swell: the water's acceleration fed forward (issue 10 C), through the FMUs.
+"""Docking in a swell: the water's acceleration fed forward, through the FMUs.
 
 A 0.5 m swell of 8 s carries the hull +-0.2-0.3 m at the docking depth, at
 0.8 rad/s, above the 0.35-0.45 rad/s sliding poles of the position loops.

@@ -12,8 +12,8 @@ __all__ = ["NOSE_OFFSET", "FIN_POST_X"]
 
 # nose ahead of the centre of buoyancy, the body origin [m]: Prestero (2001),
 # Tab. 2.4 / A.3, x_cb = -0.611 m from the nose (hull 1.33 m, Tab. 2.1).
-# Half the hull length (0.665 m) was used before issue 11; the CB is aft of
-# mid-length, so that put the judged "nose" 5.4 cm ahead of the real one
+# Not half the hull length (0.665 m): the CB is aft of mid-length, so that
+# would put the judged "nose" 5.4 cm ahead of the real one
 NOSE_OFFSET = 0.611
 
 # the fin post (the fins' axis) behind the CB [m]: Prestero (2001), Tab. 2.2.  The

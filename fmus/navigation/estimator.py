@@ -72,8 +72,8 @@ _Q_CURRENT = 1e-5           # current filter, white rate of the water accelerati
 # current filter's process noise adapts to its innovations.  Their mean NIS over _NIS_TAU is
 # about 1 when the model fits; above it the water moves faster than the filter follows, and
 # q is raised by its square, up to _Q_CURRENT_MAX (a bandwidth of about 4 rad/s).  With
-# q fixed at _Q_CURRENT the filter lagged a 0.2 m/s orbital velocity and gated its own
-# measurements out (the estimate ran away: 29 of 40 envelope runs failed).
+# q fixed at _Q_CURRENT the filter lags a 0.2 m/s orbital velocity and gates its own
+# measurements out: the estimate runs away.
 _NIS_TAU = 3.0
 _Q_CURRENT_MAX = 0.05
 # The swell, where a sea-state report gives its period (wave_period > 0): per axis the
@@ -92,8 +92,8 @@ _G = 9.81                   # [m/s^2], deep-water dispersion omega^2 = g k
 # per 0.5 deg at 2 m/s) and the DVL's scale are in it.  Where the bias is a state
 # (compass_bias_prior > 0) the horizontal axes take the white part alone, from the sensor
 # figures (NavigationParams.dead_reckoning_noise, 1.6e-5 on the shipped ones): counting the
-# bias twice kept the gain high, and on 5 cm fixes each second the cross-track error was 1.25
-# times the floor
+# bias twice would keep the gain high, and on 5 cm fixes each second leave the cross-track
+# error 1.25 times the floor
 _Q_POSITION = 1e-4
 N = 11                      # the EKF's states
 _B = 10                     # the compass bias's state (estimated where compass_bias_prior > 0)
@@ -272,9 +272,9 @@ class Navigator:
         self.x[6:8] = tr.dock_velocity[0:2] + p.drift_prior * z[13:15]
         # the heave: its rate and its excursion from the mean as they are now, each within
         # the prior's spread (as the station's position); the mean depth then follows from
-        # the present depth.  The excursion was taken as 0 whatever it was: a docking start
-        # in a 0.5 m heave began up to 0.5 m off with a prior of 0.1 m, and the filter, sure
-        # of it, took 2.5 s of the 4.5 s approach to find the heave
+        # the present depth.  Taken as 0 whatever it is, a docking start in a 0.5 m heave
+        # would begin up to 0.5 m off with a prior of 0.1 m, and the filter, sure of it,
+        # would take 2.5 s of the 4.5 s approach to find the heave
         self.x[8] = self._true_excursion(tr) + p.heave_prior * z[15]
         self.x[9] = -tr.dock_velocity[2] / self.w + p.heave_prior * z[16]
         self.x[5] = self.x[5] - self.x[8]
@@ -521,21 +521,21 @@ class Navigator:
             Rb = self._rotation(t_s)
             x_s, att = self._at(t_s)[0:2]
             # the fix's covariance linearised about the predicted point, as an EKF's R is: about
-            # the measured one, the tight range axis leans with each fix's bearing error, and the
-            # update drew the station out along the line of sight by about r s^2 / 2 per angle
+            # the measured one, the tight range axis would lean with each fix's bearing error, and
+            # the update draw the station out along the line of sight by about r s^2 / 2 per angle
             # (15-20 cm at 300 m for a 1 deg USBL, at 3-5 times the filter's belief)
             predicted = Rb.T @ (x_s[3:6] - x_s[0:3] + np.array([0.0, 0.0, x_s[8]]))
             cov = ranging_covariance(predicted, spec)
             fix = ranging_debiased(fix, spec)
             # the attitude's error turns the fix too, each angle about its own axis: the
-            # heading's only sideways.  (Taken as the largest noise about every axis, it counted
+            # heading's only sideways.  (Taken as the largest noise about every axis, it would count
             # a fix's depth 1.6 times noisier than it is, 6.3 against 3.9 cm at 10 m, and the
-            # heave's mean, which the fixes' depth carries, came late.)  Roll and pitch have no
-            # bias state: their bias is counted in each fix's spread.  The compass's is not
+            # heave's mean, which the fixes' depth carries, would come late.)  Roll and pitch have
+            # no bias state: their bias is counted in each fix's spread.  The compass's is not
             # (where it is not estimated): it turns the whole picture about the vehicle, which
-            # the docking flies in, and counted per fix it slowed the lateral fixes' take-up
-            # (docking-nav, 16 seeds: median 4.5 against 3.9 cm).  Linearised about the predicted
-            # point too, as the range term is
+            # the docking flies in, and counted per fix it slows the lateral fixes' take-up
+            # (docs/design/navigation-filter.md).  Linearised about the predicted point too, as
+            # the range term is
             angle = math.hypot(p.ahrs_angle_noise, p.ahrs_angle_bias)
             cov = Rb @ cov @ Rb.T + attitude_turn_covariance(predicted, (att[0], att[1], att[2] - x_s[_B]),
                                                              angle, p.ahrs_heading_noise)
@@ -547,7 +547,7 @@ class Navigator:
             # the fix turned to NED by psi_m - b_hat: off the true line of sight by b - b_hat,
             # y = d + (b - b_hat) J.  The update's model is linear, z = H x with the column J
             # for b, so it is handed z = y + b_hat J (the fix turned by psi_m alone, to first
-            # order): handing it y counted b_hat twice, 5 cm at 10 m for a 0.5 deg bias
+            # order): handing it y would count b_hat twice, 5 cm at 10 m for a 0.5 deg bias
             H[0, _B], H[1, _B] = -y[1], y[0]
             z = y + H[:, _B] * self._at(t_s)[0][_B]
             if self._joint_update(z, H, cov + np.eye(3) * 1e-6, t_s):

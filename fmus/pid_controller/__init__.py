@@ -1,1 +1,1 @@
-"""auvdock_pid: the classical PID/ILOS autopilot, the baseline against the SMC (issue 12)."""
+"""auvdock_pid: the classical PID/ILOS autopilot, the baseline against the SMC."""

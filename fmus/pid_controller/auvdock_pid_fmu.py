@@ -38,13 +38,11 @@ class PidController(AutopilotSlave):
                    "SmcController; NED earth frame, body frame, SI units, rad, rps")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=80.0, step_size=0.1)
     # its loops take no rate references from the water's acceleration: a nose offset
-    # swinging with a swell is a disturbance to them (envelope.toml, 200 runs: 70 % at
-    # the first attempt without, 63.5 % with)
+    # swinging with a swell is a disturbance to them, and costs first attempts
+    # (docs/design/tuning-rationale.md, the PID baseline)
     follow_flow_default = False
-    # nor does the terminal pursuit help them: their miss is the loops' own steady error
-    # (envelope.toml seed 10, 120 docking starts: 84.2 % at the first attempt either way,
-    # median 23.6 cm with it, 22.1 cm without; 120 homing starts: 49.2 and 47.5 %, 37.2 and
-    # 26.7 cm)
+    # nor does the terminal pursuit help them: their miss is the loops' own steady error,
+    # which the pursuit does not null (the same page)
     pursuit_time_default = 0.0
 
     def declare_control_parameters(self):

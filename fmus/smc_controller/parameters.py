@@ -12,7 +12,7 @@ How the numbers were chosen:
   controller's identified design model, nominal and +-20 % on its added-mass,
   damping, lift and thrust groups, over the lane-change envelope
   (``auvdock analyse`` computes it: surge 0.092, dive 1.18, steer 1.14, roll
-  0.77; against the plant's own model they were 0.09, 0.90, 1.09, 0.68);
+  0.77; against the plant's own model they would be 0.09, 0.90, 1.09, 0.68);
 * phi then follows from the layer gain r/phi, which sets the loop bandwidth
   lam + r/phi: 1.4 (surge, under the 1 s propeller lag), 3 (dive, steer) and
   4 1/s (roll).  At 10 Hz with one step of delay the discrete loops keep
@@ -53,28 +53,23 @@ class SmcGains:
     # The steer poles after a go-around (None: the same as the first approach).
     # A heavy, low-lift hull (added mass +10-20 %, lift -10-20 %) in a short
     # swell has its fins at the stall limits: the steer poles above drive it
-    # into a +-30 deg yaw limit cycle, and it misses.  Slower poles bring it in
-    # (in that corner, 60 runs: 78 against 65 % at the first attempt), but cost
-    # accuracy where the hull has its authority (campaigns/envelope.toml,
-    # 200 runs: median nose miss 5.6 against 4.4 cm; the paper's docking at
-    # 0.2 m/s: 5.3 against 3.0 cm).  So the first approach flies the poles
+    # into a +-30 deg yaw limit cycle, and it misses.  Slower poles bring it in,
+    # but cost accuracy where the hull has its authority (figures in
+    # docs/design/tuning-rationale.md).  So the first approach flies the poles
     # above, and a missed one tells the autopilot to come in gentler.
     retry_steer_poles: tuple = (-0.25, -0.3, -0.35)
     # The dive mode of an approach down the docking axis from the run-in, after a
     # homing (None: the same as above).  Such an approach is settled
     # on the axis 10 m out, and the swell's residual dominates its miss: faster poles
     # reject more of a 6-9 s swell (|jw - p| grows with |p|).  A docking start still
-    # has up to 1 m of depth to make up in 10 m, where the same poles overshoot
-    # (campaigns/envelope.toml seed 10, 120 runs, poles -0.5/-0.6/-0.7 everywhere:
-    # docking starts' median miss 11.5 against 6.2 cm), so it keeps the poles above.
-    # Homing starts, 80 runs: median 3.1 -> 2.5 cm, the same first-attempt captures.
-    # The steer mode keeps its poles: faster ones (-0.45/-0.5/-0.55) lost two
-    # first-attempt captures of 80, low-lift hulls outside the mouth.  On the faster
-    # surface eq. 3.12 asks for r >= 2.04 (``auvdock analyse``); r is 1.2 x that, and
-    # phi keeps the layer gain r / phi at 1.5 1/s, so inside the layer the loop is
-    # the one measured.  After a go-around the dive mode keeps the gains above: in the
-    # heavy, low-lift corner the faster poles made 4 of 1000 runs miss their three
-    # approaches (against 1 without them).
+    # has up to 1 m of depth to make up in 10 m, where the same poles overshoot,
+    # so it keeps the poles above.  The steer mode keeps its poles: faster ones lose
+    # first attempts of low-lift hulls, outside the mouth.  On the faster surface
+    # eq. 3.12 asks for r >= 2.04 (``auvdock analyse``); r is 1.2 x that, and phi
+    # keeps the layer gain r / phi at 1.5 1/s, so inside the layer the loop is the
+    # one measured.  After a go-around the dive mode keeps the gains above: in the
+    # heavy, low-lift corner the faster poles make more runs miss all their
+    # approaches.  The measured trade-offs are in docs/design/tuning-rationale.md.
     approach_dive: ModeGains = ModeGains((-0.5, -0.6, -0.7), 1.5, 2.45, 1.633, True)
     # Roll: s = p + S_phi phi [rad/s]; the roll mode must be faster than the
     # others, it keeps the dive and steer modes decoupled.

@@ -337,7 +337,7 @@ class SlidingModeController:
         # difference over the step) in their derivatives.  The course and climb
         # errors keep r_d and q_d.  Without this the wave's turning entered the
         # sliding dynamics unmatched, below their 0.35-0.45 rad/s poles: a
-        # 6-9 s swell left 10-20 cm of path error (issue 10 C).
+        # 6-9 s swell left 10-20 cm of path error.
         r_ref, q_ref = r_d, q_d
         if current_rate is not None:
             c_dot = np.asarray(current_rate, float)
@@ -411,9 +411,9 @@ class SlidingModeController:
         y = np.asarray(y, dtype=float)
         c = np.r_[np.asarray(current, dtype=float), np.asarray(current_rate, dtype=float)]
         if self.approach != self._integrals_approach:
-            # carried from a homing into the approach in a swell, they had wound up to the
-            # homing's error: 120 homing starts of campaigns/envelope.toml at e_int = 0.25 m
-            # missed by 3.8 cm (median), 2.9 cm restarted (2.6 cm with no integral states)
+            # carried from a homing into the approach in a swell, they would hold the homing's
+            # error, wound up, and cost centimetres at the cage (docs/design/tuning-rationale.md,
+            # docking speed and integral action)
             self.integrals = dict.fromkeys(self.integrals, 0.0)
             self._integrals_approach = self.approach
         g, model = self.gains, self.model
