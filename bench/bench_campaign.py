@@ -7,9 +7,9 @@ on SSPs built once; the rows of the two must agree (wall time aside).  Start-up 
 start, the checks against the model descriptions) is included: it is what a user waits for.
 """
 import argparse
+from pathlib import Path
 import tempfile
 import time
-from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 

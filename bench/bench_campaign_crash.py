@@ -32,7 +32,17 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    from test_campaign_crash import SPEC, IGNORED, children, gone_within, resume, rows_logged, start, wait_for_rows
+    from test_campaign_crash import (
+        IGNORED,
+        SPEC,
+        children,
+        gone_within,
+        resume,
+        rows_logged,
+        start,
+        wait_for_rows,
+    )
+
     from auvdock.campaign import load_spec, read_runs, run_campaign
     from auvdock.safe_io import rows_equal
     from auvdock.scenarios import build_all

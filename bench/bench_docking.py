@@ -4,17 +4,18 @@ Run:  python bench/bench_docking.py [--seconds 60]
 The in-process loop runs the same plant, SMC, guidance and launcher code with
 the same Jacobi coupling (everything from t_k, exchanged after the step).
 """
+from dataclasses import replace
+
+from common import compare, initial_state
 import numpy as np
 
+from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
 from auvdock_launcher.current import CurrentField, water_velocity
 from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 from auvdock_plant.dynamics import PlantModel, state_derivative
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
-from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
 from auvdock_smc.parameters import DEFAULT_GAINS
 from auvdock_smc.sliding_mode import SlidingModeController
-from dataclasses import replace
-from common import compare, initial_state
 
 
 def in_process(system, seconds, h=0.1):

@@ -39,6 +39,7 @@ def main():
     args = ap.parse_args()
     from conftest import compiled_c_host
     from test_host_safety import CYCLES, CYCLES_C, FMUS, SHIPPED, c_cycles, valgrind_fmu_errors
+
     from auvdock.scenarios import build_all
     failures = 0
     with tempfile.TemporaryDirectory(prefix="bench_host_") as tmp:

@@ -4,12 +4,12 @@ Run:  python bench/bench_lane_change.py [--seconds 40]
 Both routes use the same model and controller code, the same 0.1 s step with
 the Jacobi one-step delay, and are timed in this one run.
 """
+from common import compare, initial_state
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
 from auvdock_smc.sliding_mode import LineReference, SlidingModeController
-from common import compare, initial_state
 
 
 def in_process(system, seconds, h=0.1):

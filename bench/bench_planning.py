@@ -23,9 +23,8 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 from baseline import BASELINE_REF, exit_now, export_revision, print_checks, run_json
+import numpy as np
 
 
 def _rows_json(rows):
@@ -46,8 +45,8 @@ def _summary(name, rows):
 
 def predictions():
     """Wall time of whole Fig. 5 predictions as the guidance starts them, unsliced."""
-    from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
     from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
+    from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
     out = {}
     cases = {"stage 1 (docking, 10 m out)": (Phase.STAGE1, [0.0, 0.0, 10.0], [2.2, 0.2, 0.05], 10.0),
              "homing (112 m, facing away)": (Phase.HOMING, [-90.0, -50.0, 10.0],
@@ -91,8 +90,8 @@ def sliced(poses, work):
             worst = max(worst, time.perf_counter() - t)
             n += 1
         steps.append(n)
-    print(f"{'sliced, ' + str(work) + ' units per step':>30}: steps per plan median {statistics.median(steps):.0f}, "
-          f"max {max(steps)}; worst step {1e3 * worst:.1f} ms")
+    print(f"{'sliced, ' + str(work) + ' units per step':>30}: steps per plan median "
+          f"{statistics.median(steps):.0f}, max {max(steps)}; worst step {1e3 * worst:.1f} ms")
     return {"steps_median": statistics.median(steps), "steps_max": max(steps), "worst_step_ms": 1e3 * worst}
 
 
@@ -132,7 +131,8 @@ def main():
               ("worst plan <= 100 ms", report["random"]["worst_ms"] <= 100.0),
               ("stage-1 prediction <= 100 ms",
                report["predictions"]["stage 1 (docking, 10 m out)"]["worst_ms"] <= 100.0),
-              ("no infeasible plan", report["random"]["infeasible"] == 0 and report["standard"]["infeasible"] == 0)]
+              ("no infeasible plan",
+               report["random"]["infeasible"] == 0 and report["standard"]["infeasible"] == 0)]
     if "baseline" in report:
         checks.append(("8-pose lengths no worse than the baseline's (mean and max)",
                        report["standard"]["ratio_mean"] <= report["baseline"]["ratio_mean"] + 1e-9

@@ -4,11 +4,11 @@ Run:  python bench/bench_plant.py [--seconds 60]
 Both routes integrate the same turning manoeuvre with the same RK4 sub-step and
 are timed in this one run, so the ratio is meaningful on a noisy machine.
 """
+from common import compare, initial_state
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
-from common import compare, initial_state
 
 
 def in_process(system, seconds, h=0.1):

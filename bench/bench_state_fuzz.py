@@ -124,7 +124,8 @@ class Mutator:
         out, stack = [], [tree]
         while stack:
             node = stack.pop()
-            items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+            items = (node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list)
+                     else ())
             for k, v in items:
                 out.append((node, k))
                 stack.append(v)
@@ -132,8 +133,9 @@ class Mutator:
 
     def _values(self, old):
         r = self.rng
-        return r.choice([0, -1, 1, 2, 0.5, -0.0, 1e-300, 1e308, -1e308, 2 ** 63, -2 ** 63, 10 ** 40, "nan", "inf",
-                         "-inf", "", "x" * r.choice((1, 5000, 20000)), [], {}, None, True, False, [1, 2, 3],
+        return r.choice([0, -1, 1, 2, 0.5, -0.0, 1e-300, 1e308, -1e308, 2 ** 63, -2 ** 63, 10 ** 40, "nan",
+                         "inf", "-inf", "", "x" * r.choice((1, 5000, 20000)), [], {}, None, True, False,
+                         [1, 2, 3],
                          {"kind": "LineHold", "value": {}}, {"shape": [3], "order": "C", "offset": 0,
                                                            "nbytes": 24},
                          old * 1.000001 if isinstance(old, float) else old,
@@ -186,7 +188,8 @@ class Mutator:
             return self.value(b)
         e = self.rng.choice(entries)
         key = self.rng.choice(("shape", "order", "offset", "nbytes"))
-        e[key] = self.rng.choice({"shape": ([], [0], [1], [3, 3], [2 ** 20], [10 ** 12, 10 ** 12], [-1], ["3"]),
+        e[key] = self.rng.choice({"shape": ([], [0], [1], [3, 3], [2 ** 20], [10 ** 12, 10 ** 12], [-1],
+                                            ["3"]),
                                   "order": ("F", "C", "A", "", None),
                                   "offset": (0, -8, 8, len(arrays), 2 ** 62, 1.5),
                                   "nbytes": (0, 8, e["nbytes"] + 8, -8, 2 ** 62)}[key])
@@ -217,7 +220,7 @@ class Mutator:
 
 def fuzz(fmu_path, params, inputs, planning, mutations, seed, workdir):
     """Mutate states of one FMU; returns the summary (see the module docstring)."""
-    from auvdock.fmu_instance import FmuInstance, FMICallException
+    from auvdock.fmu_instance import FMICallException, FmuInstance
     marker = Path(workdir) / f"ran-{Path(fmu_path).stem}"
     inst = FmuInstance("fuzz", fmu_path)
     inst.instantiate(0.0)
@@ -254,9 +257,9 @@ def fuzz(fmu_path, params, inputs, planning, mutations, seed, workdir):
         row = counts.setdefault(kind, {"refused": 0, "taken": 0, "step_ok": 0, "step_discard": 0,
                                        "step_error": 0})
         status = {}
-        for what, fn in (("set", lambda: inst.fmu.setFMUstate(inst.fmu.deSerializeFMUstate(blob))),
-                         ("step", lambda: inst.fmu.doStep(currentCommunicationPoint=k * H,
-                                                          communicationStepSize=H))):
+        for what, fn in (("set", lambda blob=blob: inst.fmu.setFMUstate(inst.fmu.deSerializeFMUstate(blob))),
+                         ("step", lambda k=k: inst.fmu.doStep(currentCommunicationPoint=k * H,
+                                                              communicationStepSize=H))):
             try:
                 fn()
                 status[what] = 0

@@ -19,9 +19,8 @@ from pathlib import Path
 import sys
 import tempfile
 
-import numpy as np
-
 from baseline import BASELINE_REF, build_revision, exit_now, print_checks, run_json
+import numpy as np
 
 SCENARIOS = ("turning-circle", "lane-change", "docking", "docking-retry", "homing-docking")
 # on the Navigation FMU or the PID autopilot, which the baseline revision does not have:

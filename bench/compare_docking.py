@@ -19,10 +19,10 @@ import os
 import sys
 import tempfile
 
+from baseline import BASELINE_REF, build_revision, exit_now, run_json
 import numpy as np
 
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
-from baseline import BASELINE_REF, build_revision, exit_now, run_json
 
 NOSE = NOSE_OFFSET  # nose ahead of the CB [m], as the guidance and the station take it
 
@@ -94,7 +94,8 @@ def main():
         results = {v: run_json([sys.executable, __file__, "--run", str(b["docking"]),
                                 str(b["homing-docking"]), todo])
                    for v, b in builds.items()}
-    print(f"{'case':>32} | {'now: docked, t, attempts, nose at entry':>40} | {'base (' + args.baseline + ')':>40}")
+    base = f"base ({args.baseline})"
+    print(f"{'case':>32} | {'now: docked, t, attempts, nose at entry':>40} | {base:>40}")
     for case in results["now"]:
         cells = []
         for v in ("now", "base"):

@@ -10,10 +10,11 @@ import itertools
 import os
 import sys
 
-import auvdock_plant.trim  # noqa: F401 - before the plant FMU's copy is loaded
 from auvdock.master import SimulationSettings, simulate
 from auvdock.metrics import lane_change_metrics
 from auvdock.ssp import read_ssp
+import auvdock_plant.trim  # noqa: F401 - before the plant FMU's copy is loaded
+
 ssp = sys.argv[1]
 tol = float(sys.argv[2]) if len(sys.argv) > 2 else 0.03
 REFS = {"u": 2.0, "Y": 2.0, "Z": 12.0}

@@ -55,7 +55,7 @@ def main():
         build_all(build, fmus=["AuvPlant", "SmcController", "Launcher"], scenarios=list(names))
     ssps = {n: build / f"{n}.ssp" for n in names}
     work = Path(tempfile.mkdtemp(prefix="swell_runs_"))
-    print(f"| start | follow_flow | runs | first attempt | median miss | p90 | max | within 5 cm |")
+    print("| start | follow_flow | runs | first attempt | median miss | p90 | max | within 5 cm |")
     print("|---|---|---|---|---|---|---|---|")
     for start in ("docking", "homing"):
         medians = {}
@@ -66,8 +66,9 @@ def main():
             miss = np.array([np.nan if r["first_nose_miss"] is None else r["first_nose_miss"] for r in rows])
             first = np.mean([bool(r["first_attempt_captured"]) for r in rows])
             medians[follow] = np.nanmedian(miss)
-            print(f"| {start} | {follow} | {len(rows)} | {100 * first:.0f} % | {100 * medians[follow]:.1f} cm "
-                  f"| {100 * np.nanpercentile(miss, 90):.1f} cm | {100 * np.nanmax(miss):.1f} cm "
+            print(f"| {start} | {follow} | {len(rows)} | {100 * first:.0f} % "
+                  f"| {100 * medians[follow]:.1f} cm | {100 * np.nanpercentile(miss, 90):.1f} cm "
+                  f"| {100 * np.nanmax(miss):.1f} cm "
                   f"| {100 * np.mean(miss <= 0.05):.0f} % |", flush=True)
         print(f"| {start} | ratio of medians, without / with | | | "
               f"{medians['false'] / medians['true']:.2f} | | | |", flush=True)

@@ -32,17 +32,16 @@ import control as ct
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
-from auvdock_plant.parameters import REMUS100
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
+from auvdock_plant.parameters import REMUS100
 from auvdock_plant.trim import trim_at_speed
 from auvdock_smc.design import MODES, RIGID_STATES, mode_model, regular_form, with_integral
 from auvdock_smc.design_model import load_design_model
 from auvdock_smc.parameters import DEFAULT_GAINS
-from auvdock_smc.sliding_mode import (LineReference, SlidingModeController,
-                                      actuators_from_controls)
+from auvdock_smc.sliding_mode import LineReference, SlidingModeController, actuators_from_controls
 
-__all__ = ["linearize_plant", "linearize_design", "mode_mismatch", "mode_closed_loop", "discrete_closed_loop", "lyapunov_bound",
-           "switching_gain_bound", "implemented_loop_radius", "sliding_mode_report"]
+__all__ = ["linearize_plant", "linearize_design", "mode_mismatch", "mode_closed_loop", "discrete_closed_loop",
+           "lyapunov_bound", "switching_gain_bound", "implemented_loop_radius", "sliding_mode_report"]
 
 _INPUTS = ("n", "delta_s", "delta_r", "delta_rol")
 _GROUPS = ("added_mass", "damping", "lift", "thrust")
@@ -234,7 +233,7 @@ def implemented_loop_radius(controller=None, model=None, h=0.1, settle=120.0):
     for _ in range(int(settle / h)):     # the closed loop, one step of delay (Jacobi)
         applied = base.applied.copy()
         base.update(x0[:12], ref, h)
-        x0 = integrate_fixed(lambda t, x: state_derivative(t, x, np.r_[applied, 0, 0, 0], model),
+        x0 = integrate_fixed(lambda t, x, a=applied: state_derivative(t, x, np.r_[a, 0, 0, 0], model),
                              0.0, x0, h, DEFAULT_SUB_STEP)
     z0 = get_z(base)
 

@@ -61,5 +61,5 @@ def build_fmu(script, packages, dest, **options):
         fmu = Path(FmuBuilder.build_FMU(script_copy, dest=dest, project_files=staged, **options))
     if not patch_fmu(fmu):
         warnings.warn(f"{fmu}: not pythonfmu 0.7.0's binary; its exit-time double release is not patched "
-                      f"(see auvdock.host_safety)")
+                      f"(see auvdock.host_safety)", stacklevel=2)
     return fmu

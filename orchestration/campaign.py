@@ -30,6 +30,7 @@ An interrupt (SIGINT) kills the local workers at once, drops the pending runs an
 keeps the rows done.  Tasks are made lazily, a few per worker ahead.
 """
 import atexit
+from collections.abc import Iterable
 from contextlib import contextmanager
 import hashlib
 from itertools import product
@@ -46,24 +47,44 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Iterable, Optional
+from typing import Optional
 import uuid
 import zipfile
 
 import numpy as np
 
-from .campaign_spec import (CONTROLLERS, NAVIGATION_MODES, CampaignSpec, canonical_form, check_runs,
-                            check_seed, draw, load_spec, parse_spec, spec_differences, spec_digest,
-                            with_controller,
-                            with_navigation, with_overrides)
+from .campaign_spec import (
+    CONTROLLERS,
+    NAVIGATION_MODES,
+    CampaignSpec,
+    canonical_form,
+    check_runs,
+    check_seed,
+    draw,
+    load_spec,
+    parse_spec,
+    spec_differences,
+    spec_digest,
+    with_controller,
+    with_navigation,
+    with_overrides,
+)
 from .exceptions import InputError
-from .safe_io import (PathLike, RowLog, atomic_output, atomic_write_text, read_row_log, redirected_tempdir,
-                      remove_partials)
+from .safe_io import (
+    PathLike,
+    RowLog,
+    atomic_output,
+    atomic_write_text,
+    read_row_log,
+    redirected_tempdir,
+    remove_partials,
+)
 
 __all__ = ["CampaignSpec", "load_spec", "with_navigation", "with_controller", "with_overrides", "draw",
-           "run_campaign", "run_indices", "run_task", "wilson_interval", "summarise", "read_runs", "stored_runs", "rerun",
-           "stored_ssps", "compare_campaigns", "campaign_variables", "system_digest", "read_manifest",
-           "NoWorkersError", "NAVIGATION_MODES", "CONTROLLERS", "MANIFEST", "ROW_LOG", "OUTPUTS"]
+           "run_campaign", "run_indices", "run_task", "wilson_interval", "summarise", "read_runs",
+           "stored_runs", "rerun", "stored_ssps", "compare_campaigns", "campaign_variables", "system_digest",
+           "read_manifest", "NoWorkersError", "NAVIGATION_MODES", "CONTROLLERS", "MANIFEST", "ROW_LOG",
+           "OUTPUTS"]
 
 MANIFEST = "campaign.json"
 ROW_LOG = "runs.jsonl"
@@ -154,7 +175,8 @@ def campaign_variables(spec: CampaignSpec, ssps: dict) -> dict:
     out = {}
     for name in reachable_ssps(spec):
         if name not in ssps:
-            raise InputError(f"spec {spec.name!r}: its runs need the built system {name!r}, which was not given")
+            raise InputError(f"spec {spec.name!r}: its runs need the built system {name!r}, "
+                             "which was not given")
         out[name] = system_variables(ssps[name])
     return out
 
@@ -448,13 +470,14 @@ def run_indices(spec: CampaignSpec, ssps: dict, indices: Iterable[int], seed: Op
     rows = []
     with tempfile.TemporaryDirectory(prefix="auvdock_runs_") as scratch:
         scratch = Path(scratch).resolve()
-        _run_on_dask(_tasks(spec, ssps, indices, seed, scratch, typed), _checked_workers(workers), rows.append,
-                     scratch=scratch / "dask")
+        _run_on_dask(_tasks(spec, ssps, indices, seed, scratch, typed), _checked_workers(workers),
+                     rows.append, scratch=scratch / "dask")
     return sorted(rows, key=lambda r: r["index"])
 
 
-def run_campaign(spec: CampaignSpec, out_dir: PathLike, ssps: dict, runs: Optional[int] = None, workers: int = 2,
-                 dask: bool = True, scheduler: Optional[str] = None, seed: Optional[int] = None,
+def run_campaign(spec: CampaignSpec, out_dir: PathLike, ssps: dict, runs: Optional[int] = None,
+                 workers: int = 2, dask: bool = True, scheduler: Optional[str] = None,
+                 seed: Optional[int] = None,
                  progress: bool = True, resume: bool = False, force: bool = False,
                  no_worker_timeout: float = 60.0) -> list:
     """Run a campaign into ``out_dir``, or finish one there; returns the rows in index order.
@@ -624,6 +647,7 @@ def _columns(rows):
 
 def _write_outputs(rows, out_dir, meta, csys, requested=None, figure=True):
     import csv
+
     import pyarrow as pa
     import pyarrow.parquet as pq
     cols = _columns(rows)

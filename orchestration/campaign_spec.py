@@ -254,7 +254,8 @@ def spec_differences(old: dict, new: dict) -> list:
     if not out and list(a) != list(b):
         out.append("[inputs] order (the draws follow it)")
     keys = set(old["overrides"]) | set(new["overrides"])
-    out += [f"[overrides] {k}" for k in sorted(keys) if old["overrides"].get(k, ...) != new["overrides"].get(k, ...)]
+    out += [f"[overrides] {k}" for k in sorted(keys)
+            if old["overrides"].get(k, ...) != new["overrides"].get(k, ...)]
     return out
 
 
@@ -298,7 +299,8 @@ def with_controller(spec: CampaignSpec, controller: str) -> CampaignSpec:
     if controller not in CONTROLLERS:
         raise InputError(f"controller must be one of {CONTROLLERS}, not {controller!r}")
     return _with_inputs(spec, {"controller": controller},
-                        [f'controller = "{controller}"                       # auvdock campaign --controller'])
+                        [f'controller = "{controller}"'
+                         '                       # auvdock campaign --controller'])
 
 
 def with_overrides(spec: CampaignSpec, overrides: dict) -> CampaignSpec:

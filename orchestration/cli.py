@@ -408,11 +408,12 @@ def _both_nan(a, b):
 
 def _cmd_crosscheck(args):
     import tempfile
+
     from .crosscheck import write_crosscheck
     from .scenarios import FMUS, build_all
     with tempfile.TemporaryDirectory(prefix="auvdock_xc_") as tmp:
         fmus = build_all(tmp, fmus=list(FMUS), scenarios=[])
-        for name, folder in write_crosscheck(fmus, args.out).items():
+        for folder in write_crosscheck(fmus, args.out).values():
             print(f"wrote {folder}")
     return 0
 
@@ -445,6 +446,7 @@ def _gain_override(text):
 def _with_gains(gains, assignments):
     """``gains`` with the --set MODE.ATTR=VALUE of analyse applied; InputError names a bad one."""
     from dataclasses import fields, replace
+
     from auvdock_smc.parameters import ModeGains
     modes = [f.name for f in fields(gains) if isinstance(getattr(gains, f.name), ModeGains)]
     attrs = [f.name for f in fields(ModeGains) if f.name != "integral"]
@@ -464,6 +466,7 @@ def _with_gains(gains, assignments):
 
 def _pid_report(args):
     import warnings
+
     from .pid_design import defaults_match_the_procedure, pid_loop_margins
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")          # scipy's conditioning notes on ss2tf
@@ -486,6 +489,7 @@ def _pid_report(args):
 
 def _figure_override(text):
     from dataclasses import fields
+
     from auvdock_navigation.parameters import NavigationParams
     name, sep, value = text.partition("=")
     if not sep:
@@ -501,10 +505,12 @@ def _figure_override(text):
 
 def _cmd_floor(args):
     from auvdock_navigation.parameters import NavigationParams
+
     from .navigation_floor import cross_track_floor, depth_floor
     params = NavigationParams(**dict(args.set))
     if params.problems() or args.speed <= 0.0 or not 0.0 <= args.since < args.duration:
-        raise InputError("; ".join(params.problems() or ["--speed must be > 0 and 0 <= --since < --duration"]))
+        raise InputError("; ".join(params.problems()
+                                   or ["--speed must be > 0 and 0 <= --since < --duration"]))
     t, sigma = cross_track_floor(params, args.speed, args.duration)
     late = sigma[t >= args.since]
     print(f"cross-track floor from {args.since:g} to {args.duration:g} s at {args.speed:g} m/s: "
@@ -517,8 +523,9 @@ def _cmd_floor(args):
 def _cmd_analyse(args):
     if args.controller == "pid":
         return _pid_report(args)
-    from .analysis import format_report, sliding_mode_report
     from auvdock_smc.parameters import DEFAULT_GAINS
+
+    from .analysis import format_report, sliding_mode_report
     gains = _with_gains(DEFAULT_GAINS, args.set)
     from auvdock_plant.parameters import COEFFICIENT_SETS, toward_unadjusted
     # the plant FMU's ranges: beyond them the analysis would extrapolate
@@ -539,10 +546,12 @@ def _cmd_analyse(args):
 
 def _cmd_identify(args):
     import tempfile
+
     from .identification import TrialSettings, identify
     from .scenarios import build_all
     with tempfile.TemporaryDirectory(prefix="auvdock_ident_") as tmp:
-        plant = Path(args.plant) if args.plant else build_all(tmp, fmus=["AuvPlant"], scenarios=[])["AuvPlant"]
+        plant = (Path(args.plant) if args.plant
+                 else build_all(tmp, fmus=["AuvPlant"], scenarios=[])["AuvPlant"])
         report = identify(plant, args.out, TrialSettings(seed=args.seed))
     for dof in ("u", "v", "w", "p", "q", "r"):
         print(f"{dof}: R^2 {report[dof]['r2']:.4f} (fit), {report['held_out']['r2'][dof]:.4f} (held out)")
@@ -554,7 +563,8 @@ def _cmd_identify(args):
 def _cmd_paths(args):
     from .planning import planning_report
     rows, files = planning_report(args.out)
-    print(f"{'goal (x, y, hdg)':>22} {'SQP [m]':>9} {'Dubins [m]':>10} {'ratio':>7} {'R_min':>6} {'t [s]':>6}")
+    print(f"{'goal (x, y, hdg)':>22} {'SQP [m]':>9} {'Dubins [m]':>10} {'ratio':>7} {'R_min':>6} "
+          f"{'t [s]':>6}")
     for r in rows:
         print(f"{str(tuple(r['goal'])):>22} {r['sqp_length_m']:9.2f} {r['dubins_m']:10.2f} "
               f"{r['ratio']:7.4f} {r['min_radius_m']:6.2f} {r['plan_time_s']:6.2f}")
@@ -580,6 +590,7 @@ def _cmd_validate(args):
 
 def _cmd_docs(args):
     import tempfile
+
     from .markdown_blocks import stale_pages, write_pages
     root = Path(args.root)
     pages = {}
@@ -645,8 +656,9 @@ def _parser():
     r.add_argument("--current", type=_finite, default=None,
                    help="docking: current speed [m/s] toward -Y and -Z (launcher drifts against it)")
     r.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",
-                   default=[], help="override a parameter or input start value, of its declared type, e.g. "
-                                    "plant.delta_r_cmd=0.5236 (SI units, rad) or controller.follow_flow=false")
+                   default=[], help="override a parameter or input start value, of its declared type, "
+                                    "e.g. plant.delta_r_cmd=0.5236 (SI units, rad) or "
+                                    "controller.follow_flow=false")
     r.set_defaults(fn=_cmd_run)
     c = sub.add_parser("campaign", help="Monte Carlo campaign of a TOML spec (or: campaign --resume DIR, "
                                         "campaign rerun DIR INDEX)")
@@ -710,7 +722,8 @@ def _parser():
     i.add_argument("--out", required=True,
                    help="module to write (the shipped one is fmus/smc_controller/design_coefficients.py)")
     i.add_argument("--plant", help="AuvPlant.fmu to fly (default: build one)")
-    i.add_argument("--seed", type=_not_negative_int, default=1, help="seed of the trial programme (default 1)")
+    i.add_argument("--seed", type=_not_negative_int, default=1,
+                   help="seed of the trial programme (default 1)")
     i.set_defaults(fn=_cmd_identify)
     pa = sub.add_parser("paths", help="homing-path figures (paper Figs. 3, 4, 13) and SQP vs Dubins")
     pa.add_argument("--out", default="out/paths", help="output folder (default: out/paths)")
@@ -718,8 +731,9 @@ def _parser():
     v = sub.add_parser("validate", help="fmpy validation of FMU files")
     v.add_argument("fmus", nargs="+")
     v.set_defaults(fn=_cmd_validate)
-    d = sub.add_parser("docs", help="regenerate the generated tables of the docs: the FMU pages' interfaces "
-                                    "(from the built FMUs) and the results (from docs/campaigns/*/summary.json)")
+    d = sub.add_parser("docs", help="regenerate the generated tables of the docs: the FMU pages' "
+                                    "interfaces (from the built FMUs) and the results (from "
+                                    "docs/campaigns/*/summary.json)")
     d.add_argument("--root", default=".", help="the repository root (default: the current folder)")
     d.add_argument("--build", help="folder of built FMUs to read (default: build them)")
     d.add_argument("--only", choices=("interfaces", "results"), help="regenerate only these pages")

@@ -11,8 +11,8 @@ Made by :func:`write_crosscheck` (``auvdock crosscheck``) through fmpy's
 import csv
 from pathlib import Path
 
-import numpy as np
 from fmpy import read_model_description, simulate_fmu
+import numpy as np
 
 __all__ = ["CROSSCHECK_INPUTS", "write_crosscheck", "rerun_crosscheck"]
 

@@ -27,6 +27,7 @@ children with one.  Runs compare bit for bit when they are made in
 processes with the same variables.
 """
 import argparse
+from collections.abc import Mapping
 import importlib.metadata
 import json
 import math
@@ -37,7 +38,7 @@ import signal
 import subprocess
 import sys
 import tempfile
-from typing import Mapping, Optional, Union
+from typing import Optional, Union
 
 from fmpy import read_model_description
 

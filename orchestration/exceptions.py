@@ -1,6 +1,6 @@
 # exceptions.py - the master's error types
 """Errors raised by the co-simulation master, the SSP reader, and for bad input."""
-from typing import Iterable
+from collections.abc import Iterable
 
 __all__ = ["CosimError", "SspError", "WiringError", "InputError", "unknown_name"]
 

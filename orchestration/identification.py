@@ -45,8 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-from auvdock_smc.design_model import (DOFS, REGRESSOR_COLUMNS, REGRESSORS, DesignModel,
-                                      ServoModel, features)
+from auvdock_smc.design_model import DOFS, REGRESSOR_COLUMNS, REGRESSORS, DesignModel, ServoModel, features
 
 from .fmu_instance import FmuInstance
 
@@ -277,8 +276,8 @@ def write_coefficients(path, model, report, settings, check=None):
         r = report[dof]
         lines.append(f"  {dof}: R^2 {r['r2']:.5f}, RMS {r['rms_residual']:.3g}")
     if check:
-        lines.append("On a held-out programme (seed %d), R^2: %s." % (
-            check["seed"], ", ".join(f"{d} {check['r2'][d]:.4f}" for d in DOFS)))
+        lines.append(f"On a held-out programme (seed {check['seed']:d}), R^2: "
+                     + ", ".join(f"{d} {check['r2'][d]:.4f}" for d in DOFS) + ".")
     lines += ['"""', "", f"SOURCE = \"auvdock identify, seed {settings.seed}\"", "",
               "# per dof, in the order of design_model.REGRESSORS[dof]", "THETA = {"]
     for dof in DOFS:

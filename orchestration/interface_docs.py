@@ -10,8 +10,8 @@ changed variable changes the table, and ``tests/test_docs.py`` fails until
 ``auvdock docs`` is run again.  The rest of the page (the equations) is
 written by hand, outside the markers.
 """
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping
 
 from .markdown_blocks import page_with_block
 

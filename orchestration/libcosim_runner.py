@@ -14,11 +14,10 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .exceptions import CosimError, WiringError
-from .ssp import split_qualified
 from .master import step_count
 from .osp import read_osp_simulators
 from .results import CsvRecorder
-from .ssp import read_ssp
+from .ssp import read_ssp, split_qualified
 
 __all__ = ["simulate_libcosim"]
 
@@ -113,7 +112,7 @@ def simulate_libcosim(path, settings):
             if not execution.step():
                 raise CosimError("libcosim", "step", t0 + k * h, [str(execution.status())])
             row = [t0 + (k + 1) * h]
-            for cname, (index, _, outs) in comps.items():
+            for index, _, outs in comps.values():
                 by_type = {}
                 for kind, read in readers.items():
                     refs = [v.valueReference for v in outs if v.type == kind]

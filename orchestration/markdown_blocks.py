@@ -12,8 +12,9 @@ replaced, everything outside it kept), so a generator and a test compare the
 same text: :func:`stale_pages` lists the pages that differ, :func:`write_pages`
 writes them.
 """
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Mapping, Optional
+from typing import Optional
 
 __all__ = ["UPDATE_COMMAND", "begin_marker", "end_marker", "replace_block", "page_with_block",
            "stale_pages", "write_pages"]
@@ -56,7 +57,8 @@ def page_with_block(path: Path, key: str, body: str, title: Optional[str] = None
     if text is None:
         path = Path(path)
         if not path.exists():
-            return f"# {title or path.stem}\n\n{begin_marker(key)}\n{body.strip(chr(10))}\n{end_marker(key)}\n"
+            return (f"# {title or path.stem}\n\n{begin_marker(key)}\n{body.strip(chr(10))}\n"
+                    f"{end_marker(key)}\n")
         text = path.read_text()
     try:
         return replace_block(text, key, body)

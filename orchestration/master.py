@@ -132,7 +132,7 @@ def _feedthrough_order(instances, wiring, order):
     """Components whose outputs depend directly on a connected input, in the order of the
     feed-through chain (a component after those that feed it); SSP order in a loop."""
     connected = {}
-    for s, _, e, ei in wiring:
+    for _, _, e, ei in wiring:
         connected.setdefault(e, set()).add(ei)
     direct = [n for n in order if instances[n].feedthrough_inputs() & connected.get(n, set())]
     feeders = {n: {s for s, _, e, _ in wiring if e == n and s in direct and s != n} for n in direct}
@@ -245,7 +245,7 @@ def simulate(system, settings=None):
                 read(name, t0)
             for name in order:
                 transfer(name, t0)
-        for name, inst in instances.items():
+        for inst in instances.values():
             inst.call("fmi2ExitInitializationMode", t0, inst.fmu.exitInitializationMode)
         for name in order:
             read(name, t0)
@@ -287,7 +287,7 @@ def simulate(system, settings=None):
         walls["loop"] = _time.perf_counter() - loop_start
         if settings.progress:
             settings.progress(t_end, t_stop)
-        for name, inst in instances.items():
+        for inst in instances.values():
             inst.call("fmi2Terminate", t_end, inst.fmu.terminate)
         return _with_step_times(recorder.results(), step_times, walls, settings)
     except CosimError as exc:

@@ -18,8 +18,8 @@ import os
 from pathlib import Path
 import re
 import tempfile
-import zipfile
 from typing import Union
+import zipfile
 import zlib
 
 from .exceptions import InputError, SspError, unknown_name
@@ -85,8 +85,8 @@ def typed_value(key: str, variable: object, value: object) -> object:
     if typ in ("Integer", "Real"):
         for bound, below in ((variable.min, True), (variable.max, False)):
             if bound is not None and (value < float(bound) if below else value > float(bound)):
-                raise InputError(f"{key} = {value!r} is {'below its minimum' if below else 'above its maximum'} "
-                                 f"{bound}")
+                which = "below its minimum" if below else "above its maximum"
+                raise InputError(f"{key} = {value!r} is {which} {bound}")
     return value
 
 
@@ -99,6 +99,7 @@ def system_variables(ssp_path: Union[str, os.PathLike]) -> dict:
         If it is not a readable SSP or one of its FMUs is not a readable FMU.
     """
     from fmpy import read_model_description
+
     from .ssp import read_ssp, unpack_ssp
     with tempfile.TemporaryDirectory(prefix="auvdock_ssp_") as tmp:
         try:

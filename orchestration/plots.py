@@ -10,8 +10,8 @@ import numpy as np  # noqa: E402
 
 from .metrics import fit_circle  # noqa: E402
 
-__all__ = ["plot_turning_circle", "plot_navigation", "plot_envelope_comparison", "plot_lane_change", "plot_homing_candidates", "plot_judgement",
-           "plot_docking", "plot_envelope"]
+__all__ = ["plot_turning_circle", "plot_navigation", "plot_envelope_comparison", "plot_lane_change",
+           "plot_homing_candidates", "plot_judgement", "plot_docking", "plot_envelope"]
 
 
 def plot_turning_circle(res, out_dir, instance="plant"):
@@ -335,8 +335,8 @@ def plot_envelope_comparison(rows_by_name, path, csys):
     """The heatmaps of several campaigns of the same spec, a row each (e.g. SMC against PID)."""
     names = list(rows_by_name)
     pairs = _pairs(rows_by_name[names[0]], csys)
-    fig, axes = plt.subplots(len(names), max(1, len(pairs)), figsize=(6 * max(1, len(pairs)), 4.6 * len(names)),
-                             squeeze=False)
+    fig, axes = plt.subplots(len(names), max(1, len(pairs)),
+                             figsize=(6 * max(1, len(pairs)), 4.6 * len(names)), squeeze=False)
     for row, name in zip(axes, names):
         rows = rows_by_name[name]
         ok = _heatmaps(row, fig, rows, csys, pairs)

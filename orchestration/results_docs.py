@@ -100,7 +100,8 @@ def load_campaigns(campaigns_dir: Path, specs_dir: Path) -> list:
         found.append(ShippedCampaign(
             folder=folder, spec_name=summary["name"], seed=int(summary["seed"]), runs=int(summary["runs"]),
             tuned_seed=int(shipped["campaign"]["seed"]), tuned_runs=int(shipped["campaign"]["runs"]),
-            controller=str(inputs.get("controller", "smc")), navigation=str(inputs.get("navigation", "perfect")),
+            controller=str(inputs.get("controller", "smc")),
+            navigation=str(inputs.get("navigation", "perfect")),
             coefficient_set=int(overrides.get("plant.coefficient_set", 0)),
             extra_overrides=tuple((k, v) for k, v in overrides.items() if own.get(k) != v),
             summary=summary))
@@ -188,8 +189,9 @@ def _group_table(campaigns: list, page: Path) -> list:
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for c in campaigns:
         lines.append(
-            f"| {_link(c.folder, page, c.name)} | `{c.spec_name}` | {c.controller.upper()} | {c.navigation} | "
-            f"{c.coefficient_set} | {_seed(c)} | {c.runs} | {_rate(c, 'first_attempt_captured')} | "
+            f"| {_link(c.folder, page, c.name)} | `{c.spec_name}` | {c.controller.upper()} | "
+            f"{c.navigation} | {c.coefficient_set} | {_seed(c)} | {c.runs} | "
+            f"{_rate(c, 'first_attempt_captured')} | "
             f"{_rate(c, 'captured_within_3_attempts')} | {_rate(c, 'paper_grade_first_attempt')} | "
             f"{_miss(c)} | {_count(c, 'judge_disagrees')} | {_figure(c, page)} |")
     return lines

@@ -12,6 +12,7 @@
 * :func:`redirected_tempdir` sends :mod:`tempfile`'s folders (FMU and SSP extractions)
   into a folder of ours, which is removed as a whole.
 """
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 import json
 import math
@@ -19,7 +20,7 @@ import os
 from pathlib import Path
 import shutil
 import tempfile
-from typing import Iterable, Iterator, Optional, Union
+from typing import Optional, Union
 
 import numpy as np
 

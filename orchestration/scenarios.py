@@ -9,9 +9,8 @@ from dataclasses import dataclass, field
 import math
 from pathlib import Path
 
-import numpy as np
-
 from fmpy import read_model_description
+import numpy as np
 
 from .build import build_fmu, package_dir
 from .osp import write_osp_config, write_osp_model_description
@@ -54,7 +53,8 @@ _STATE_GROUPS = (("LinearVelocity", "body_velocity", ("u", "v", "w")),
                  ("AngularDisplacement", "euler_angles", ("phi", "theta", "psi")))
 _COMMANDS = ("Generic", "actuator_commands", ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"))
 _CURRENT = ("LinearVelocity", "current_ned", ("current_x", "current_y", "current_z"))
-_CURRENT_RATE = ("LinearAcceleration", "current_rate_ned", ("current_dot_x", "current_dot_y", "current_dot_z"))
+_CURRENT_RATE = ("LinearAcceleration", "current_rate_ned",
+                 ("current_dot_x", "current_dot_y", "current_dot_z"))
 _LAUNCHER = (("LinearDisplacement", "docking_point", ("launcher_X", "launcher_Y", "launcher_Z")),
              ("LinearVelocity", "docking_point_velocity", ("launcher_vx", "launcher_vy", "launcher_vz")),
              ("Generic", "docking_axis", ("launcher_psi",)))
@@ -434,7 +434,8 @@ class CampaignSystem:
 
 DOCK_DEPTH = 10.0           # docking-point mean depth in the docking SSPs [m]
 DOCK_DISTANCE = 10.0        # docking start: the launcher this far ahead [m] (paper 5.2)
-WATER_PRIOR = 0.02          # a docking start's swell estimate, 1 sigma per axis [m/s] (see _docking_campaign_config)
+# a docking start's swell estimate, 1 sigma per axis [m/s] (see _docking_campaign_config)
+WATER_PRIOR = 0.02
 
 
 # the inputs _docking_campaign_config reads: None for a number, else the words it takes
@@ -458,8 +459,8 @@ def _docking_campaign_config(s):
     ``navigation = "sensors"`` flies the run on the Navigation FMU (the ``-nav``
     SSPs), its noise seeded by ``navigation_seed``; the default is the truth.
     """
-    from auvdock_plant.dynamics import STATE_NAMES
     from auvdock_fmu_base.kinematics import rotation_zyx
+    from auvdock_plant.dynamics import STATE_NAMES
     from auvdock_plant.trim import trim_at_speed
     rad = lambda k, d=0.0: math.radians(s.get(k, d))  # noqa: E731
     T = s.get("heave_period", 7.0)
@@ -545,6 +546,7 @@ def _docking_campaign_config(s):
 
 def _docking_campaign_row(res):
     from auvdock_launcher.capture import PAPER_GRADE_MISS
+
     from .metrics import docking_metrics
     m = docking_metrics(res)
     first = m["first_attempt_captured"]

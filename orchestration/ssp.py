@@ -23,8 +23,8 @@ import numbers
 from pathlib import Path
 import re
 import tempfile
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 
 import numpy as np
 

@@ -88,7 +88,8 @@ def test_local_pool_writes_the_outputs_and_judges_by_the_launcher(local_run):
     summary = json.loads((out / "summary.json").read_text())
     k = sum(r["first_attempt_captured"] for r in rows)
     assert summary["rates"]["first_attempt_captured"]["count"] == k
-    assert summary["rates"]["first_attempt_captured"]["wilson95"] == pytest.approx(list(wilson_interval(k, 3)))
+    assert (summary["rates"]["first_attempt_captured"]["wilson95"]
+            == pytest.approx(list(wilson_interval(k, 3))))
     for f in ("envelope.png", "failures.csv", "spec.toml"):
         assert (out / f).stat().st_size > 0
     for r in rows:
@@ -158,6 +159,7 @@ def test_command_line_set_reaches_every_run_and_its_rerun(built, local_run, tmp_
     that ``campaign rerun`` flies the same plant: here Hall and Anstee's REMUS, whose higher
     drag changes the approach (the same draw as the default plant's run lands elsewhere)."""
     import tomllib
+
     from auvdock.cli import main
     spec = tmp_path / "small.toml"
     spec.write_text(SPEC + '\n[overrides]\n"plant.coefficient_set" = 1\n')

@@ -15,10 +15,10 @@ import time
 
 import numpy as np
 import pytest
+from test_campaign import SPEC as CAMPAIGN_SPEC
 
 from auvdock.campaign import ROW_LOG, SCRATCH, WORKER_DIED, load_spec, read_runs, run_campaign
 from auvdock.safe_io import read_row_log, rows_equal
-from test_campaign import SPEC as CAMPAIGN_SPEC
 
 # test_campaign's docking-start campaign, flown for 1 s
 SPEC = CAMPAIGN_SPEC.replace("runs = 3", "runs = 12").replace("seed = 7", "seed = 5").replace(
@@ -188,7 +188,9 @@ def test_a_worker_killed_twice_on_one_run_makes_an_error_row_and_the_campaign_go
 
 def test_a_scheduler_without_workers_is_a_clear_error_not_a_hang(spec_path, build, tmp_path):
     import logging
+
     from distributed import LocalCluster
+
     from auvdock.campaign import NoWorkersError
     with LocalCluster(n_workers=0, dashboard_address=None, silence_logs=logging.CRITICAL) as cluster:
         begun = time.monotonic()
@@ -203,6 +205,7 @@ def test_a_scheduler_without_workers_is_a_clear_error_not_a_hang(spec_path, buil
 def test_resume_refuses_a_changed_spec_or_system_and_names_it(spec_path, build, tmp_path, capsys):
     import shutil
     import zipfile
+
     from auvdock.cli import main
     out = tmp_path / "c"
     run_campaign(load_spec(spec_path), out, {"docking": build / "docking.ssp"}, runs=1, progress=False)

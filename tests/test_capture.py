@@ -7,12 +7,12 @@ speed and time are checked against the closed form to rounding error.
 """
 import math
 
+from conftest import started
 import numpy as np
 import pytest
 
 from auvdock.exceptions import CosimError
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
-from conftest import started
 
 NOSE = NOSE_OFFSET
 H = 0.1
@@ -23,7 +23,8 @@ HALF_ANGLE = math.atan((0.5 - 0.125) / 1.0)
 
 
 def fly(built, track, stop=8.0, **launcher):
-    """Step the Launcher FMU with the vehicle state ``track(t)`` -> (pose, body velocity); outputs at the end."""
+    """Step the Launcher FMU with the vehicle state ``track(t)`` -> (pose, body velocity); outputs at the
+    end."""
     params = {"launcher_X0": 10.0, "launcher_Z0": 10.0, "heave_amplitude": 0.0, **launcher}
     inst = started(built["Launcher"], "launcher", params)
     get = inst.getter(OUT)

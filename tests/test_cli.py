@@ -68,7 +68,8 @@ def test_set_takes_a_boolean_parameter(built, tmp_path):
     assert max(abs(a - b) for a, b in zip(runs["default"]["plant.Y"], runs["off"]["plant.Y"])) > 0.01
     bad = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(tmp_path / "bad"),
                   "--set", "controller.follow_flow=maybe")
-    assert bad.returncode == 2 and "controller.follow_flow is a Boolean: give true or false, not 'maybe'" in bad.stderr
+    assert bad.returncode == 2
+    assert "controller.follow_flow is a Boolean: give true or false, not 'maybe'" in bad.stderr
 
 
 def test_bad_stop_time_is_refused_before_anything_runs(tmp_path):
@@ -140,9 +141,10 @@ def test_floor_reports_the_lbl_floor_and_refuses_an_unknown_figure():
     shipped = auvdock("floor")
     precise = auvdock("floor", "--set", "lbl_noise=0.05", "--set", "lbl_period=1")
     assert shipped.returncode == 0 and precise.returncode == 0, shipped.stderr + precise.stderr
-    lo, hi = map(float, re.search(r"floor from 40 to 80 s at 2 m/s: ([\d.]+)-([\d.]+) cm", shipped.stdout).groups())
+    floor = r"floor from 40 to 80 s at 2 m/s: ([\d.]+)-([\d.]+) cm"
+    lo, hi = map(float, re.search(floor, shipped.stdout).groups())
     assert 35.0 < lo <= hi < 55.0
-    lo, hi = map(float, re.search(r"floor from 40 to 80 s at 2 m/s: ([\d.]+)-([\d.]+) cm", precise.stdout).groups())
+    lo, hi = map(float, re.search(floor, precise.stdout).groups())
     assert 1.0 < lo <= hi < 2.0
     assert "depth floor: 5.0 cm" in shipped.stdout
     bad = auvdock("floor", "--set", "lbl_noize=0.05")
@@ -159,8 +161,8 @@ def test_force_replaces_an_earlier_result_only_once_the_run_has_succeeded(built,
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "summary.json").write_text('{"old": true}')
     (tmp_path / "out" / "failed").mkdir()
-    proc = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(tmp_path / "out"), "--force",
-                   "--stop-time", "2")
+    proc = auvdock("run", "docking", "--ssp", str(built["docking"]), "--out", str(tmp_path / "out"),
+                   "--force", "--stop-time", "2")
     assert proc.returncode == 0, proc.stderr
     assert "old" not in json.loads((tmp_path / "out" / "summary.json").read_text())
     assert not (tmp_path / "out" / "failed").exists()

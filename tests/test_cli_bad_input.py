@@ -31,7 +31,8 @@ def replace_in(text, old, new):
 # (case, argv template, the text that names the input in the message, spec text or None)
 # SPEC, OUT, BUILD, SSP, CAMPAIGN are filled in per case
 SPEC_CASES = [
-    ("misspelt [campaign] key", spec(base=replace_in(BASE, "runs = 2", "rnus = 3")), "'rnus'; did you mean 'runs'"),
+    ("misspelt [campaign] key", spec(base=replace_in(BASE, "runs = 2", "rnus = 3")),
+     "'rnus'; did you mean 'runs'"),
     ("misspelt table", spec('[overides]\n"controller.u_dock" = 2.0'), "'overides'; did you mean 'overrides'"),
     ("misspelt input", spec("heave_perod = 7.0"), "'heave_perod'; did you mean 'heave_period'"),
     ("runs = 0", spec(base=replace_in(BASE, "runs = 2", "runs = 0")), "runs: 0"),
@@ -40,7 +41,8 @@ SPEC_CASES = [
     ("runs = 10^8", spec(base=replace_in(BASE, "runs = 2", "runs = 100000000")), "runs: 100000000"),
     ("runs = true", spec(base=replace_in(BASE, "runs = 2", "runs = true")), "runs: True"),
     ("seed = -1", spec(base=replace_in(BASE, "runs = 2", "runs = 2\nseed = -1")), "seed: -1"),
-    ("unknown system", spec(base=replace_in(BASE, '"docking"\nruns', '"dockin"\nruns')), "'dockin'; did you mean 'docking'"),
+    ("unknown system", spec(base=replace_in(BASE, '"docking"\nruns', '"dockin"\nruns')),
+     "'dockin'; did you mean 'docking'"),
     ("no system", spec(base=replace_in(BASE, 'system = "docking"\n', "")), "needs 'system'"),
     ("uniform not ordered", spec("heave_phase_deg = {uniform = [5.0, -5.0]}"), "heave_phase_deg uniform"),
     ("uniform with nan", spec("heave_phase_deg = {uniform = [nan, 5.0]}"), "heave_phase_deg uniform: nan"),
@@ -49,18 +51,26 @@ SPEC_CASES = [
     ("normal with a negative std", spec("start_speed = {normal = [2.0, -0.1]}"), "start_speed normal"),
     ("clip not ordered", spec("start_speed = {normal = [2.0, 0.1], clip = [2.5, 1.5]}"), "start_speed clip"),
     ("empty choice", spec("current_speed = {choice = []}"), "current_speed choice"),
-    ("ref to a later input", spec('drift_speed = {ref = "current_speed"}\ncurrent_speed = 0.1'), "ref 'current_speed'"),
-    ("misspelt distribution", spec("heave_phase_deg = {unifrom = [1.0, 5.0]}"), "'unifrom'; did you mean 'uniform'"),
-    ("misspelt option", spec("start_speed = {normal = [2.0, 0.1], clp = [1.5, 2.5]}"), "'clp'; did you mean 'clip'"),
+    ("ref to a later input", spec('drift_speed = {ref = "current_speed"}\ncurrent_speed = 0.1'),
+     "ref 'current_speed'"),
+    ("misspelt distribution", spec("heave_phase_deg = {unifrom = [1.0, 5.0]}"),
+     "'unifrom'; did you mean 'uniform'"),
+    ("misspelt option", spec("start_speed = {normal = [2.0, 0.1], clp = [1.5, 2.5]}"),
+     "'clp'; did you mean 'clip'"),
     ("a word the input has not", spec('navigation = "sensor"'), "'sensor'; did you mean 'sensors'"),
     ("a word for a number", spec('heave_period = "seven"'), "heave_period: 'seven'"),
     ("an infinite constant", spec("heave_amplitude = inf"), "heave_amplitude: inf"),
     ("not TOML", "[campaign\nsystem = docking\n", "not valid TOML"),
-    ("override of an unknown component", spec('[overrides]\n"contrller.u_dock" = 2.0'), "'contrller'; did you mean 'controller'"),
-    ("override of an unknown variable", spec('[overrides]\n"controller.u_dok" = 2.0'), "'u_dok'; did you mean 'u_dock'"),
-    ("override above its maximum", spec('[overrides]\n"controller.u_dock" = 5.0'), "controller.u_dock = 5.0 is above"),
-    ("override of a Boolean by 1", spec('[overrides]\n"controller.follow_flow" = 1'), "controller.follow_flow is a Boolean"),
-    ("override of an Integer by 1.5", spec('[overrides]\n"plant.coefficient_set" = 1.5'), "plant.coefficient_set is an Integer"),
+    ("override of an unknown component", spec('[overrides]\n"contrller.u_dock" = 2.0'),
+     "'contrller'; did you mean 'controller'"),
+    ("override of an unknown variable", spec('[overrides]\n"controller.u_dok" = 2.0'),
+     "'u_dok'; did you mean 'u_dock'"),
+    ("override above its maximum", spec('[overrides]\n"controller.u_dock" = 5.0'),
+     "controller.u_dock = 5.0 is above"),
+    ("override of a Boolean by 1", spec('[overrides]\n"controller.follow_flow" = 1'),
+     "controller.follow_flow is a Boolean"),
+    ("override of an Integer by 1.5", spec('[overrides]\n"plant.coefficient_set" = 1.5'),
+     "plant.coefficient_set is an Integer"),
     ("override of an output", spec('[overrides]\n"plant.X" = 1.0'), "plant.X is output"),
     ("override of a Real by a word", spec('[overrides]\n"controller.u_dock" = "fast"'), "controller.u_dock"),
     ("override without an instance", spec('[overrides]\nu_dock = 2.0'), "'u_dock': expected"),
@@ -75,35 +85,54 @@ CLI_CASES = [
     ("--seed -1", [*CAMPAIGN_ARGS, "--seed", "-1"], "--seed: '-1'"),
     ("--runs 0", [*CAMPAIGN_ARGS, "--runs", "0"], "--runs: '0'"),
     ("--runs 2000000", [*CAMPAIGN_ARGS, "--runs", "2000000"], "--runs: '2000000'"),
-    ("campaign --set Boolean 3", [*CAMPAIGN_ARGS, "--set", "controller.follow_flow=3"], "controller.follow_flow is a Boolean"),
-    ("campaign --set Integer 1.9", [*CAMPAIGN_ARGS, "--set", "plant.coefficient_set=1.9"], "plant.coefficient_set is an Integer"),
-    ("campaign --set Real true", [*CAMPAIGN_ARGS, "--set", "controller.u_dock=true"], "controller.u_dock is a Real"),
+    ("campaign --set Boolean 3", [*CAMPAIGN_ARGS, "--set", "controller.follow_flow=3"],
+     "controller.follow_flow is a Boolean"),
+    ("campaign --set Integer 1.9", [*CAMPAIGN_ARGS, "--set", "plant.coefficient_set=1.9"],
+     "plant.coefficient_set is an Integer"),
+    ("campaign --set Real true", [*CAMPAIGN_ARGS, "--set", "controller.u_dock=true"],
+     "controller.u_dock is a Real"),
     ("--set without a value", [*CAMPAIGN_ARGS, "--set", "controller.u_dock"], "--set 'controller.u_dock'"),
-    ("a campaign folder not empty", ["campaign", "SPEC", "--out", "OUT", "--build", "BUILD"], "not empty; give --force"),
-    ("missing spec", ["campaign", "OUT/nosuch.toml", "--out", "OUT", "--force", "--build", "BUILD"], "nosuch.toml"),
+    ("a campaign folder not empty", ["campaign", "SPEC", "--out", "OUT", "--build", "BUILD"],
+     "not empty; give --force"),
+    ("missing spec", ["campaign", "OUT/nosuch.toml", "--out", "OUT", "--force", "--build", "BUILD"],
+     "nosuch.toml"),
     ("--resume of a folder that is no campaign", ["campaign", "--resume", "OUT"], "not a campaign folder"),
-    ("rerun of a missing folder", ["campaign", "rerun", "OUT/nosuch", "3", "--out", "OUT", "--force"], "nosuch: no such campaign folder"),
-    ("rerun with a word for the index", ["campaign", "rerun", "CAMPAIGN", "x", "--out", "OUT", "--force"], "INDEX 'x'"),
-    ("rerun of a run the campaign has not", ["campaign", "rerun", "CAMPAIGN", "99", "--out", "OUT", "--force"], "INDEX 99"),
-    ("run --ssp not a zip", ["run", "docking", "--ssp", "BAD_SSP", "--out", "OUT", "--force"], "not_a_zip.ssp"),
-    ("run --ssp truncated", ["run", "docking", "--ssp", "CUT_SSP", "--out", "OUT", "--force"], "truncated.ssp"),
-    ("run --ssp with a corrupt FMU", ["run", "docking", "--ssp", "BAD_FMU_SSP", "--out", "OUT", "--force"], "Launcher.fmu is not a readable FMU"),
-    ("run --ssp missing", ["run", "docking", "--ssp", "OUT/nosuch.ssp", "--out", "OUT", "--force"], "nosuch.ssp: no such file"),
+    ("rerun of a missing folder", ["campaign", "rerun", "OUT/nosuch", "3", "--out", "OUT", "--force"],
+     "nosuch: no such campaign folder"),
+    ("rerun with a word for the index", ["campaign", "rerun", "CAMPAIGN", "x", "--out", "OUT", "--force"],
+     "INDEX 'x'"),
+    ("rerun of a run the campaign has not",
+     ["campaign", "rerun", "CAMPAIGN", "99", "--out", "OUT", "--force"],
+     "INDEX 99"),
+    ("run --ssp not a zip", ["run", "docking", "--ssp", "BAD_SSP", "--out", "OUT", "--force"],
+     "not_a_zip.ssp"),
+    ("run --ssp truncated", ["run", "docking", "--ssp", "CUT_SSP", "--out", "OUT", "--force"],
+     "truncated.ssp"),
+    ("run --ssp with a corrupt FMU", ["run", "docking", "--ssp", "BAD_FMU_SSP", "--out", "OUT", "--force"],
+     "Launcher.fmu is not a readable FMU"),
+    ("run --ssp missing", ["run", "docking", "--ssp", "OUT/nosuch.ssp", "--out", "OUT", "--force"],
+     "nosuch.ssp: no such file"),
     ("run --current 3", [*RUN_ARGS, "--current", "3"], "--current 3"),
-    ("run --current off docking", ["run", "turning-circle", "--ssp", "TC_SSP", "--out", "OUT", "--force", "--current", "0.1"], "--current 0.1"),
+    ("run --current off docking",
+     ["run", "turning-circle", "--ssp", "TC_SSP", "--out", "OUT", "--force", "--current", "0.1"],
+     "--current 0.1"),
     ("run --step -1", [*RUN_ARGS, "--step", "-1"], "--step: '-1'"),
     ("run --stop-time off the grid", [*RUN_ARGS, "--stop-time", "1.05"], "--stop-time/--step"),
-    ("run --set Boolean maybe", [*RUN_ARGS, "--set", "controller.follow_flow=maybe"], "controller.follow_flow is a Boolean"),
-    ("run --set Integer 1.9", [*RUN_ARGS, "--set", "plant.coefficient_set=1.9"], "plant.coefficient_set is an Integer"),
+    ("run --set Boolean maybe", [*RUN_ARGS, "--set", "controller.follow_flow=maybe"],
+     "controller.follow_flow is a Boolean"),
+    ("run --set Integer 1.9", [*RUN_ARGS, "--set", "plant.coefficient_set=1.9"],
+     "plant.coefficient_set is an Integer"),
     ("run --set Real true", [*RUN_ARGS, "--set", "plant.delta_r_cmd=true"], "plant.delta_r_cmd is a Real"),
     ("run --set unknown variable", [*RUN_ARGS, "--set", "plant.nosuch=1"], "'nosuch'"),
     ("run --set Real nan", [*RUN_ARGS, "--set", "plant.delta_r_cmd=nan"], "plant.delta_r_cmd is a Real"),
-    ("run into a folder not empty", ["run", "docking", "--ssp", "SSP", "--out", "OUT"], "not empty; give --force"),
+    ("run into a folder not empty", ["run", "docking", "--ssp", "SSP", "--out", "OUT"],
+     "not empty; give --force"),
     ("validate a file that is no FMU", ["validate", "BAD_SSP"], "not_a_zip.ssp: not a readable FMU"),
     ("validate a missing file", ["validate", "OUT/nosuch.fmu"], "nosuch.fmu: no such file"),
     ("analyse --set unknown mode", ["analyse", "--set", "nosuch.x=1"], "'nosuch'"),
     ("analyse --set unknown gain", ["analyse", "--set", "dive.lamx=1"], "'lamx'; did you mean 'lam'"),
-    ("analyse --set poles of the wrong count", ["analyse", "--set", "dive.poles=-0.3,-0.4"], "dive.poles: takes 3"),
+    ("analyse --set poles of the wrong count", ["analyse", "--set", "dive.poles=-0.3,-0.4"],
+     "dive.poles: takes 3"),
     ("analyse --step -1", ["analyse", "--step", "-1"], "--step: '-1'"),
     ("analyse --step nan", ["analyse", "--step", "nan"], "--step: 'nan'"),
     ("analyse --uncertainty -1", ["analyse", "--uncertainty", "-1"], "--uncertainty: '-1'"),
@@ -129,7 +158,8 @@ def files(built, tmp_path_factory):
     campaign = root / "campaign"
     run_campaign(load_spec(root / "campaign.toml"), campaign, {"docking": built["docking"]}, runs=1,
                  progress=False)
-    return {"BAD_SSP": str(bad), "CUT_SSP": str(cut), "BAD_FMU_SSP": str(bad_fmu), "SSP": str(built["docking"]),
+    return {"BAD_SSP": str(bad), "CUT_SSP": str(cut), "BAD_FMU_SSP": str(bad_fmu),
+            "SSP": str(built["docking"]),
             "TC_SSP": str(built["turning-circle"]), "BUILD": str(built["docking"].parent),
             "CAMPAIGN": str(campaign)}
 
@@ -150,7 +180,8 @@ def run_case(argv, text, tmp_path, capsys, files, spec_text=None):
     spec_file = area / "spec.toml"
     spec_file.write_text(spec_text or spec())
     subs = {**files, "SPEC": str(spec_file), "OUT": str(out)}
-    args = [a.replace(a.split("/")[0], subs[a.split("/")[0]], 1) if a.split("/")[0] in subs else a for a in argv]
+    args = [a.replace(a.split("/")[0], subs[a.split("/")[0]], 1) if a.split("/")[0] in subs else a
+            for a in argv]
     before = snapshot(area)
     try:
         status = main(args)
@@ -165,7 +196,8 @@ def run_case(argv, text, tmp_path, capsys, files, spec_text=None):
 
 
 @pytest.mark.parametrize("case, spec_text, text", SPEC_CASES, ids=[c[0] for c in SPEC_CASES])
-def test_a_bad_spec_exits_2_naming_the_key_and_changes_nothing(case, spec_text, text, tmp_path, capsys, files):
+def test_a_bad_spec_exits_2_naming_the_key_and_changes_nothing(case, spec_text, text, tmp_path, capsys,
+                                                               files):
     run_case(CAMPAIGN_ARGS, text, tmp_path, capsys, files, spec_text)
 
 

@@ -11,8 +11,8 @@ import sys
 import time
 
 import pytest
-
 from test_campaign_crash import SPEC
+
 
 def auvdock(tmpdir, *args, cwd=None):
     env = dict(os.environ, TMPDIR=str(tmpdir))
@@ -38,8 +38,8 @@ def test_a_run_leaves_no_temporary_folder(built, tmp_path, tmpdir_, case, extra,
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == status, err[-2000:]
     assert list(tmpdir_.iterdir()) == []
-    assert sorted(p.name for p in tmp_path.iterdir()) == (["out", "tmp"] if status == 0 or case == "failed run"
-                                                          else ["tmp"])
+    kept = ["out", "tmp"] if status == 0 or case == "failed run" else ["tmp"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == kept
 
 
 def test_an_interrupted_run_leaves_the_folder_as_it_was_and_no_temporary_folder(built, tmp_path, tmpdir_):

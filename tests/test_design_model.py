@@ -5,8 +5,13 @@ import numpy as np
 import pytest
 
 from auvdock.analysis import linearize_design, linearize_plant, sliding_mode_report
-from auvdock.identification import (TrialSettings, fit_design_model, prediction_r2,
-                                    run_captive_tests, run_trials)
+from auvdock.identification import (
+    TrialSettings,
+    fit_design_model,
+    prediction_r2,
+    run_captive_tests,
+    run_trials,
+)
 from auvdock_smc.design_model import DOFS, load_design_model
 
 

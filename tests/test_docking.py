@@ -2,10 +2,10 @@
 
 Success is the launcher's judgement (``captured``, from the plant's pose), never the
 controller's own ``docked``; the two must agree in these runs.
-Targets: captured at the first approach (within 40 % of the 4.2 s the approach takes), with the nose within
-5 cm of the launcher's axis (the paper's accuracy), at 0.1 and 0.2 m/s of current; the phases in their order.  The
-paper's "path error < 5 cm after the first 10 s" cannot apply to ``docking``: the approach from
-10 m in front ends in under 5 s; the README reports its path error.
+Targets: captured at the first approach (within 40 % of the 4.2 s the approach takes), with the nose
+within 5 cm of the launcher's axis (the paper's accuracy), at 0.1 and 0.2 m/s of current; the phases in
+their order.  The paper's "path error < 5 cm after the first 10 s" cannot apply to ``docking``:
+the approach from 10 m in front ends in under 5 s; the README reports its path error.
 """
 import math
 
@@ -104,8 +104,8 @@ def test_homing_from_over_100_m_facing_away_then_docking(runs):
     facing = abs(math.remainder(res["plant.psi"][0] - bearing, 2 * math.pi))
     assert np.linalg.norm(target - start) >= 100.0 and facing > math.radians(90)
     assert m["captured"] and m["nose_miss_m"] <= NOSE_TOLERANCE and not m["judge_disagrees"]
-    H, I, S1, S2, D = Phase.HOMING, Phase.RUN_IN, Phase.STAGE1, Phase.STAGE2, Phase.DOCKED
-    assert phases_until_docked(res) in ([H, I, S1, S2], [H, I, S1, S2, D])
+    H, RI, S1, S2, D = Phase.HOMING, Phase.RUN_IN, Phase.STAGE1, Phase.STAGE2, Phase.DOCKED
+    assert phases_until_docked(res) in ([H, RI, S1, S2], [H, RI, S1, S2, D])
     assert m["go_arounds"] == 0
     # the run-in hands stage 1 a vehicle on the axis: stage 1 flies its path to 5 cm
     assert m["max_path_error_by_phase_m"]["stage1"] < 0.05
@@ -114,9 +114,9 @@ def test_homing_from_over_100_m_facing_away_then_docking(runs):
 def test_judgement_refuses_flies_a_go_around_and_then_docks(runs):
     res, m = runs("docking_retry")
     phases = phases_until_docked(res)
-    S1, S2, D, R, I = Phase.STAGE1, Phase.STAGE2, Phase.DOCKED, Phase.RETRY, Phase.RUN_IN
+    S1, S2, D, R, RI = Phase.STAGE1, Phase.STAGE2, Phase.DOCKED, Phase.RETRY, Phase.RUN_IN
     assert phases[:2] == [S1, R]                # refused at once: no stage 2 into the cage
-    assert phases[-4:] in ([R, I, S1, S2], [I, S1, S2, D]) and m["go_arounds"] == 1
+    assert phases[-4:] in ([R, RI, S1, S2], [RI, S1, S2, D]) and m["go_arounds"] == 1
     assert m["docking_attempts"] == 2
     # the refused first approach never reached the funnel: one attempt at the station
     assert m["captured"] and m["capture_attempts"] == 1 and not m["judge_disagrees"]

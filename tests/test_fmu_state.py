@@ -7,10 +7,9 @@ holds a planned stage-1 path and the guidance phase, and the replay crosses stag
 import json
 import struct
 
+from conftest import recording_controller_parameters, started, stepped
 import numpy as np
 import pytest
-
-from conftest import recording_controller_parameters, started, stepped
 
 H = 0.1
 _HEAD = struct.Struct("<8sHI")
@@ -164,6 +163,7 @@ def test_foreign_state_bytes_are_refused_without_running_them(built, tmp_path, f
     still taken afterwards."""
     import pickle
     import struct
+
     from auvdock.fmu_instance import FMICallException
     from auvdock_fmu_base.state_codec import MAGIC, VERSION
     marker = tmp_path / "ran"

@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 from auvdock_guidance.geometry import Situation, nose_shift, predict
 from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, PathFollower, Phase
 from auvdock_guidance.homing_path import plan_homing_path
+from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 
 
 def flying(position, psi=0.0, speed=2.0):

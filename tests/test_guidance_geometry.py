@@ -6,8 +6,12 @@ import pytest
 
 from auvdock_guidance.docking_judgement import docking_possible, judge_plane
 from auvdock_guidance.dubins import WORDS, dubins_shortest, dubins_words, sample_dubins
-from auvdock_guidance.homing_path import (path_with_tangent_lengths, plan_homing_path,
-                                     segment_curvature, unit_vector)
+from auvdock_guidance.homing_path import (
+    path_with_tangent_lengths,
+    plan_homing_path,
+    segment_curvature,
+    unit_vector,
+)
 
 RHO = 6.0
 RNG = np.random.default_rng(7)

@@ -49,7 +49,8 @@ def _homing():
         t = 0.1 * k
         y = np.array([2.0, 0, 0, 0, 0, 0, -90.0 + 2.0 * math.cos(psi) * t, -50.0 + 2.0 * math.sin(psi) * t,
                       10.0, 0, 0, psi])
-        return y, LauncherState(docking_point(lm, t), docking_velocity(lm, t), 0.0), 0.1, (0.0, -0.2, 0.0), k // 30
+        launcher = LauncherState(docking_point(lm, t), docking_velocity(lm, t), 0.0)
+        return y, launcher, 0.1, (0.0, -0.2, 0.0), k // 30
     return g, inputs
 
 

@@ -11,12 +11,12 @@ import subprocess
 import sys
 import zipfile
 
-import pytest
+from conftest import compiled_c_host
 from fmpy import extract, read_model_description
+import pytest
 
 from auvdock.host_env import python_host_env
 from auvdock.host_safety import LINUX_BINARY, exit_destructor_state
-from conftest import compiled_c_host
 
 FMUS = ("AuvPlant", "SmcController", "PidController", "Launcher", "Navigation")
 CYCLES_C = Path(__file__).parent / "c_host" / "fmi2_cycles.c"
@@ -53,7 +53,8 @@ def _binary(fmu):
 def test_the_build_patches_the_double_release_out_of_every_fmu(built):
     # the shipped binary has it (so the patch is needed), ours have not
     assert exit_destructor_state(SHIPPED.read_bytes()) == "unpatched"
-    assert {name: exit_destructor_state(_binary(built[name])) for name in FMUS} == dict.fromkeys(FMUS, "patched")
+    assert ({name: exit_destructor_state(_binary(built[name])) for name in FMUS}
+            == dict.fromkeys(FMUS, "patched"))
 
 
 def test_an_fmpy_process_cycles_every_fmu_and_exits_normally(built, tmp_path):
@@ -95,10 +96,11 @@ def valgrind_fmu_errors(script, fmu, cycles=1):
     """valgrind's reports of invalid accesses whose stack passes through an FMU binary, for
     ``cycles`` cycles of ``fmu`` in an fmpy process (the CYCLES script at ``script``); and
     the finished process."""
-    proc = subprocess.run(["valgrind", "--error-limit=no", sys.executable, str(script), str(cycles), str(fmu)],
-                          capture_output=True, text=True, timeout=1800)
+    proc = subprocess.run(["valgrind", "--error-limit=no", sys.executable, str(script), str(cycles),
+                           str(fmu)], capture_output=True, text=True, timeout=1800)
     blocks = re.split(r"\n==\d+== \n", proc.stderr)       # valgrind ends each report with an empty line
-    return [b for b in blocks if re.search(r"Invalid|uninitialised|free'd", b) and "binaries/linux64" in b], proc
+    return [b for b in blocks
+            if re.search(r"Invalid|uninitialised|free'd", b) and "binaries/linux64" in b], proc
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")

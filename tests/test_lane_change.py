@@ -2,10 +2,10 @@
 import math
 import re
 
-import numpy as np
-import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+import numpy as np
+import pytest
 
 from auvdock.exceptions import CosimError
 from auvdock.master import SimulationSettings, simulate

@@ -1,9 +1,9 @@
 """The launcher FMU through the master: drift, heave, docking axis, current and wave orbital velocity."""
 import math
 
+from fmpy.validation import validate_fmu
 import numpy as np
 import pytest
-from fmpy.validation import validate_fmu
 
 from auvdock.exceptions import CosimError
 from auvdock.master import SimulationSettings, simulate

@@ -56,6 +56,7 @@ def test_osp_model_descriptions_name_real_variables_with_their_units(built):
     """Each <FMU>_OspModelDescription.xml beside the FMUs: every group variable exists, with the
     FMU's own unit, and every unit it uses is defined (libcosim loads the folder with them)."""
     import xml.etree.ElementTree as ET
+
     from fmpy import read_model_description
     ns = {"o": "https://open-simulation-platform.com/OspModelDescription/1.0.0"}
     folder = built["docking-osp"]

@@ -10,14 +10,22 @@ covariance the filter reports (consistency).
 from dataclasses import replace
 import math
 
+from conftest import started
 import numpy as np
 import pytest
 
 from auvdock_fmu_base.signals import LAUNCHER, NAVIGATED, RIGID_BODY_STATES, navigated
 from auvdock_navigation.parameters import NavigationParams
-from auvdock_navigation.sensors import (ahrs_sample, attitude_turn_covariance, bias_draws, draws, dvl_sample,
-                                        ranging_covariance, ranging_debiased, ranging_sample)
-from conftest import started
+from auvdock_navigation.sensors import (
+    ahrs_sample,
+    attitude_turn_covariance,
+    bias_draws,
+    draws,
+    dvl_sample,
+    ranging_covariance,
+    ranging_debiased,
+    ranging_sample,
+)
 
 H = 0.1
 N = 4000
@@ -99,9 +107,11 @@ def test_the_attitude_noise_turns_a_fix_about_each_angle_s_own_axis(rel_body, at
     from auvdock_fmu_base.kinematics import rotation_zyx
     rel_body, attitude = np.array(rel_body), np.array(attitude)
     eta = np.r_[0.0, 0.0, 10.0, attitude]
-    turned = np.array([rotation_zyx(*ahrs_sample(np.zeros(6), eta, P.ahrs_angle_noise, P.ahrs_heading_noise,
-                                                 P.ahrs_rate_noise, np.zeros(6), draws(7, "ahrs", k, 6)[0])[0:3])
-                       @ rel_body for k in range(N)])
+    def measured_attitude(k):
+        return ahrs_sample(np.zeros(6), eta, P.ahrs_angle_noise, P.ahrs_heading_noise, P.ahrs_rate_noise,
+                           np.zeros(6), draws(7, "ahrs", k, 6)[0])[0:3]
+
+    turned = np.array([rotation_zyx(*measured_attitude(k)) @ rel_body for k in range(N)])
     cov = attitude_turn_covariance(rel_body, attitude, P.ahrs_angle_noise, P.ahrs_heading_noise)
     # the sample spread's standard error is 1.1 %; the turn is linearised, and its second
     # order, r sigma^2 / 2, is 0.1 mm at 10 m for 0.3 deg
@@ -264,8 +274,8 @@ def test_told_the_swell_the_water_filter_follows_its_orbital_velocity(navigation
     for told in (True, False):
         params = {"wave_period": 8.0, "wave_direction": math.radians(60.0)} if told else {}
         rows = fly(navigation(**params), truth, 600, OUT)
-        e = lambda n: column(rows, navigated(n)) - true[:, NAVIGATED.index(n)]  # noqa: E731
-        rms = lambda names: float(np.sqrt(np.mean(sum(e(n)[late] ** 2 for n in names))))  # noqa: E731
+        e = lambda n, rows=rows: column(rows, navigated(n)) - true[:, NAVIGATED.index(n)]  # noqa: E731
+        rms = lambda names, e=e: float(np.sqrt(np.mean(sum(e(n)[late] ** 2 for n in names))))  # noqa: E731
         errors[told] = (rms(("current_x", "current_y", "current_z")),
                         rms(("current_dot_x", "current_dot_y", "current_dot_z")))
     # told: the water track's 2 cm/s pings at 5 Hz, filtered (measured 1.6 cm/s over the three

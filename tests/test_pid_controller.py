@@ -3,10 +3,10 @@ design model, and the lane change and the docking through the FMUs."""
 import math
 import zipfile
 
-import numpy as np
-import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+import numpy as np
+import pytest
 
 from auvdock.master import SimulationSettings, simulate
 from auvdock.scenarios import SCENARIOS, docking_current

@@ -12,9 +12,17 @@ from scipy.optimize import minimize
 
 from auvdock.planning import random_poses
 from auvdock_guidance.dubins import DubinsPath, dubins_shortest
-from auvdock_guidance.homing_path import (HomingPathPlanner, PlannerSettings, _bounds, _matched_start,
-                                     _Problem, dubins_bound, plan_homing_path, segment_curvature,
-                                     unit_vector)
+from auvdock_guidance.homing_path import (
+    HomingPathPlanner,
+    PlannerSettings,
+    _bounds,
+    _matched_start,
+    _Problem,
+    dubins_bound,
+    plan_homing_path,
+    segment_curvature,
+    unit_vector,
+)
 from auvdock_guidance.resumable_slsqp import SLICEABLE, ResumableSLSQP
 
 RHO, CLIMB = 6.0, math.radians(15.0)

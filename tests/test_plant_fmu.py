@@ -5,9 +5,9 @@ rudder (field notes, 3-DOF Prestero model); the paper's 2 m/s under 20 rps.
 """
 import math
 
+from fmpy.validation import validate_fmu
 import numpy as np
 import pytest
-from fmpy.validation import validate_fmu
 
 from auvdock.master import SimulationSettings, simulate
 from auvdock.metrics import steady_turn
@@ -132,7 +132,8 @@ def test_turning_radius_at_13_6_deg_matches_prestero(turns):
 
 
 def test_turning_radius_at_30_deg_not_larger(turns):
-    """Stall caps the fin force: 30 deg turns tighter than 13.6 deg, but not as tight as linear lift's 4.5 m."""
+    """Stall caps the fin force: 30 deg turns tighter than 13.6 deg, but not as tight as linear lift's
+    4.5 m."""
     assert turns[30.0]["radius_m"] <= turns[13.6]["radius_m"]
     assert turns[30.0]["radius_m"] > 4.5
 
@@ -141,7 +142,8 @@ def test_unadjusted_coefficient_set(built, turns):
     """``coefficient_set`` = 1 is Prestero's Tables 4.2/4.3: the adjusted set divided by the
     Table 8.2 factors.  Its yaw and sway resistance are ten times lower, so the 13.6 deg
     turn is far tighter and slower: the reason Prestero adjusted them to the field trials."""
-    from auvdock_plant.parameters import REMUS100, REMUS100_UNADJUSTED as U
+    from auvdock_plant.parameters import REMUS100
+    from auvdock_plant.parameters import REMUS100_UNADJUSTED as U
     assert (U.Y_vv * 10, U.Z_ww * 10, U.K_pp * 100, U.K_pdot * 5, U.N_rr * 10) == pytest.approx(
         (REMUS100.Y_vv, REMUS100.Z_ww, REMUS100.K_pp, REMUS100.K_pdot, REMUS100.N_rr), rel=0.01)
     assert U.M_qq == pytest.approx(-9.40)
@@ -193,9 +195,11 @@ def test_dsto_set_runs_slower_on_its_higher_drag(built):
     meets that drag, T(u) = -X_u|u| u^2 (the trimmed fins' drag is under 1 %), and the FMU
     holds that trim: so the plant flies the set it was asked for."""
     from scipy.optimize import brentq
+
     from auvdock_plant.dynamics import PlantModel
     from auvdock_plant.hydrodynamics import propeller_forces
-    from auvdock_plant.parameters import REMUS100, REMUS100_DSTO as P
+    from auvdock_plant.parameters import REMUS100
+    from auvdock_plant.parameters import REMUS100_DSTO as P
     assert P.X_uu / REMUS100.X_uu == pytest.approx(0.2 / 0.11, rel=0.01)
     tp = trim_straight_level(20.0, PlantModel.from_parameters(P))
     u_balance = brentq(lambda v: propeller_forces(P, 20.0, v)[0] + P.X_uu * v * v, 0.5, 4.0)

@@ -4,10 +4,15 @@ import math
 import numpy as np
 import pytest
 
-from auvdock_plant.dynamics import PlantModel, generalized_forces, state_derivative
-from auvdock_plant.hydrodynamics import (body_lift, fin_forces, linear_damping_matrix,
-                                         propeller_forces, quadratic_drag)
 from auvdock_fmu_base.kinematics import attitude_rate_transform, rotation_zyx
+from auvdock_plant.dynamics import PlantModel, generalized_forces, state_derivative
+from auvdock_plant.hydrodynamics import (
+    body_lift,
+    fin_forces,
+    linear_damping_matrix,
+    propeller_forces,
+    quadratic_drag,
+)
 from auvdock_plant.parameters import REMUS100
 from auvdock_plant.rigid_body import coriolis_forces, coriolis_matrix, restoring_forces
 from auvdock_plant.trim import trim_straight_level

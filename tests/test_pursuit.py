@@ -9,12 +9,12 @@ heading.  The same draws are flown with pursuit on (the default, 8 s) and off.
 """
 import math
 
+from conftest import docking_campaign_pair
 import numpy as np
 import pytest
 
 from auvdock_guidance.geometry import LauncherState, Situation, axis_reference, terminal_pursuit
 from auvdock_guidance.parameters import GuidanceParams
-from conftest import docking_campaign_pair
 
 SPEC = """
 [campaign]

@@ -1,13 +1,13 @@
 """The SMC design maths (regular form, surfaces) and the python-control analysis."""
+from dataclasses import replace
 import subprocess
 import sys
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from auvdock_guidance.reference import LineReference
 from auvdock.analysis import linearize_design, lyapunov_bound, sliding_mode_report
+from auvdock_guidance.reference import LineReference
 from auvdock_smc.design import MODES, mode_model, regular_form, sliding_surface, with_integral
 from auvdock_smc.parameters import DEFAULT_GAINS
 from auvdock_smc.sliding_mode import SlidingModeController
@@ -200,6 +200,7 @@ def test_fin_commands_stay_within_the_stall_of_the_local_flow(ctrl):
     """The rudder bounds are the rudder's local flow angle +- (stall + margin), clipped at
     +-30 deg; the stern planes' likewise from theirs (flow angles at the fin post)."""
     import math as m
+
     from auvdock_fmu_base.vehicle import FIN_POST_X
     g = ctrl.gains
     y = np.r_[2.0, 0.3, -0.1, 0.0, 0.05, -0.3, np.zeros(6)]

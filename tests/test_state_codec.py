@@ -7,14 +7,28 @@ from enum import Enum
 import json
 import math
 import struct
-from typing import Annotated, Dict, List, Optional, Tuple, Union
+from typing import Annotated, Optional, Union
 
 import numpy as np
 import pytest
 
-from auvdock_fmu_base.state_codec import (MAGIC, NOT_STATE, VERSION, Count, Items, Keys, MaybeNan, Shape,
-                                          StateFormatError, Text, Vec3, decode_state, encode_state,
-                                          restore_into, snapshot)
+from auvdock_fmu_base.state_codec import (
+    MAGIC,
+    NOT_STATE,
+    VERSION,
+    Count,
+    Items,
+    Keys,
+    MaybeNan,
+    Shape,
+    StateFormatError,
+    Text,
+    Vec3,
+    decode_state,
+    encode_state,
+    restore_into,
+    snapshot,
+)
 
 _HEAD = struct.Struct("<8sHI")
 
@@ -48,10 +62,10 @@ class Record:
     name: Annotated[str, Text(max_len=8, choices=("one", "two"))]
     colour: Colour
     maybe: Optional[float]
-    pair: Tuple[float, int]
-    items: Annotated[List[Leaf], Items(3)]
+    pair: tuple[float, int]
+    items: Annotated[list[Leaf], Items(3)]
     either: Union[Leaf, Other]
-    table: Annotated[Dict[str, float], Keys(("p", "q"))]
+    table: Annotated[dict[str, float], Keys(("p", "q"))]
     derived: float = field(default=0.0, metadata=NOT_STATE)
 
 
@@ -78,8 +92,8 @@ def test_a_declared_state_comes_back_exactly_and_in_its_memory_order():
     assert back.x.tobytes() == s.x.tobytes()          # 0.1 + 0.2 and -0.0, bit for bit
     assert back.m.flags.f_contiguous and np.array_equal(back.m, s.m)
     assert np.isnan(back.v[0]) and back.v[1] == math.inf and back.r == -math.inf
-    assert (back.k, back.flag, back.name, back.colour, back.maybe, back.pair) == (-5, True, "two", Colour.BLUE,
-                                                                                  None, (1.5, 3))
+    assert ((back.k, back.flag, back.name, back.colour, back.maybe, back.pair)
+            == (-5, True, "two", Colour.BLUE, None, (1.5, 3)))
     assert back.items == s.items and back.either == Other("c") and back.table == s.table
     assert back.derived == 0.0                         # not state: its default, not the saved 7
 
@@ -116,7 +130,8 @@ def _refusal(change, arrays_change=None):
     (lambda s: s.update(pair=[1.0]), "pair: expected a list of 2 items"),
     (lambda s: s["items"].extend([s["items"][0]] * 2), "items: 4 items, more than 3"),
     (lambda s: s["items"][1].update(b=10), "items[1].b: 10 is outside [0, 9]"),
-    (lambda s: s.update(either={"kind": "Record", "value": {}}), "either: kind 'Record' is not one of Leaf, Other"),
+    (lambda s: s.update(either={"kind": "Record", "value": {}}),
+     "either: kind 'Record' is not one of Leaf, Other"),
     (lambda s: s.update(either={"kind": "Leaf", "value": {"c": "x"}}), "either<Leaf>.c: not a field"),
     (lambda s: s["table"].update(z=1.0), "table.z: not a field"),
     (lambda s: s.pop("flag"), "flag: missing"),
@@ -159,9 +174,10 @@ def test_object_graph_attack_blobs_are_refused_without_a_lookup():
     v1 = {"id": 0, "dict": [["_advance_plan", partial]]}
     with pytest.raises(StateFormatError, match="version 1; this FMU reads version 2"):
         decode_state(blob_of(v1, b"", version=1), Record, "Toy")
-    for entry in (exec_global, partial, {"global": "auvdock_fmu_base.state_codec:np._pytesttester.os.system"}):
+    os_system = {"global": "auvdock_fmu_base.state_codec:np._pytesttester.os.system"}
+    for entry in (exec_global, partial, os_system):
         for name in ("either", "r", "items", "x"):
-            assert name in _refusal(lambda s: s.update({name: entry}))
+            assert name in _refusal(lambda s, name=name, entry=entry: s.update({name: entry}))
     assert "_advance_plan: not a field" in _refusal(lambda s: s.update(_advance_plan=partial))
 
 

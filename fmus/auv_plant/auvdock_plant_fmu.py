@@ -9,8 +9,14 @@ from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
 
 from auvdock_fmu_base.checked_slave import CheckedSlave, StepRejected
 from auvdock_fmu_base.state_codec import Shape
-from auvdock_plant.dynamics import (INPUT_NAMES, STATE_NAMES, KinematicSingularity,
-                                    PlantModel, inputs_after, state_derivative)
+from auvdock_plant.dynamics import (
+    INPUT_NAMES,
+    STATE_NAMES,
+    KinematicSingularity,
+    PlantModel,
+    inputs_after,
+    state_derivative,
+)
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
 from auvdock_plant.parameters import COEFFICIENT_SETS, REMUS100, toward_unadjusted
 
@@ -141,8 +147,9 @@ class AuvPlant(CheckedSlave):
     def advance(self, t, h):
         u = np.array([getattr(self, name) for name in INPUT_NAMES], dtype=float)
         try:
-            x = integrate_fixed(lambda tau, x: state_derivative(tau, x, inputs_after(u, tau - t), self._model),
-                                t, self._x, h, self.sub_step)
+            x = integrate_fixed(
+                lambda tau, x: state_derivative(tau, x, inputs_after(u, tau - t), self._model),
+                t, self._x, h, self.sub_step)
         except KinematicSingularity as exc:
             raise StepRejected(f"theta: {exc}") from None
         bad = [name for name, value in zip(STATE_NAMES, x) if not math.isfinite(value)]

@@ -28,15 +28,13 @@ import math
 
 import numpy as np
 
+from auvdock_fmu_base.kinematics import rotation_zyx_rows
 from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
 
 from .actuators import actuator_rates
-from .hydrodynamics import (body_lift, fin_forces, linear_damping_at_rest,
-                            propeller_forces, quadratic_drag)
-from auvdock_fmu_base.kinematics import rotation_zyx_rows
+from .hydrodynamics import body_lift, fin_forces, linear_damping_at_rest, propeller_forces, quadratic_drag
 from .parameters import REMUS100, with_uncertainty
-from .rigid_body import (added_mass_matrix, coriolis_forces, restoring_forces,
-                         rigid_body_mass_matrix)
+from .rigid_body import added_mass_matrix, coriolis_forces, restoring_forces, rigid_body_mass_matrix
 
 __all__ = ["STATE_NAMES", "INPUT_NAMES", "PlantModel", "KinematicSingularity",
            "generalized_forces", "state_derivative", "inputs_after"]

@@ -202,8 +202,8 @@ def toward_unadjusted(p, fraction):
     """
     if fraction == 0.0:
         return p
-    return replace(p, **{k: getattr(p, k) * (getattr(REMUS100_UNADJUSTED, k) / getattr(REMUS100, k)) ** fraction
-                         for k in TABLE_8_2_COEFFICIENTS})
+    return replace(p, **{k: getattr(p, k) * (getattr(REMUS100_UNADJUSTED, k) / getattr(REMUS100, k))
+                         ** fraction for k in TABLE_8_2_COEFFICIENTS})
 
 
 def with_uncertainty(p, *, added_mass=1.0, damping=1.0, lift=1.0, thrust=1.0):

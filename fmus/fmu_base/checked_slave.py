@@ -38,14 +38,23 @@ state between steps declares it with :meth:`model_state_spec`,
 """
 from dataclasses import dataclass
 import math
-from typing import Annotated, List, Optional
+from typing import Annotated, Optional
 from xml.etree.ElementTree import SubElement
 
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
-from .state_codec import (Count, Items, Num, StateFormatError, Text, decode_state, encode_state, optional,
-                          record_of)
+from .state_codec import (
+    Count,
+    Items,
+    Num,
+    StateFormatError,
+    Text,
+    decode_state,
+    encode_state,
+    optional,
+    record_of,
+)
 
 __all__ = ["CheckedSlave", "StepRejected", "UNITS"]
 
@@ -81,7 +90,7 @@ class FmiProgress:
     stop_time: Optional[float]
     next_time: Optional[float]
     initialized: bool
-    faults: Annotated[List[Annotated[str, Text(max_len=8192)]], Items(1000)]
+    faults: Annotated[list[Annotated[str, Text(max_len=8192)]], Items(1000)]
 
 
 class StepRejected(Exception):
@@ -333,7 +342,8 @@ class CheckedSlave(Fmi2Slave):
 
     def _variables(self):
         """The inputs and parameters: the values a state restores."""
-        return [v for v in self.vars.values() if v.causality in (Fmi2Causality.input, Fmi2Causality.parameter)]
+        return [v for v in self.vars.values()
+                if v.causality in (Fmi2Causality.input, Fmi2Causality.parameter)]
 
     def _build_key(self):
         return self._start_time, tuple(getattr(self, v.name) for v in self._variables()

@@ -9,7 +9,7 @@ first variables stay as they were), and implements :meth:`make_control_law`
 and :meth:`control`.
 """
 from dataclasses import dataclass, replace
-from typing import Annotated, Optional, Tuple
+from typing import Annotated, Optional
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Variability
@@ -70,7 +70,7 @@ class AutopilotOutputs:
     plans: Annotated[int, Count(0)]
     plan_fallbacks: Annotated[int, Count(0)]
     planning: bool
-    ref_point: Tuple[float, float, float]
+    ref_point: tuple[float, float, float]
 
 
 class AutopilotSlave(CheckedSlave):
@@ -252,14 +252,16 @@ class AutopilotSlave(CheckedSlave):
                           "guidance": Optional[GuidanceMemory]})
 
     def model_state(self):
-        return {"outputs": AutopilotOutputs(self._cmd, self._phase, self._docked, self._path_error, self._plans,
-                                            self._plan_fallbacks, self._planning, self._ref_point),
+        return {"outputs": AutopilotOutputs(self._cmd, self._phase, self._docked, self._path_error,
+                                            self._plans, self._plan_fallbacks, self._planning,
+                                            self._ref_point),
                 "control": self.control_state(),
                 "guidance": None if self._guidance is None else self._guidance.memory()}
 
     def set_model_state(self, state):
         if (state["guidance"] is None) != (self._guidance is None):
-            raise ValueError(f"guidance: mode {self.mode} " + ("has none" if self._guidance is None else "has one"))
+            raise ValueError(f"guidance: mode {self.mode} "
+                             + ("has none" if self._guidance is None else "has one"))
         self.set_control_state(state["control"])
         if self._guidance is not None:
             guidance = DockingGuidance(self._guidance.p)

@@ -14,9 +14,10 @@ The guidance's state machine (:mod:`.guidance`) calls these with the step's
   sight (:func:`terminal_pursuit`).
 * Where the nose crosses the funnel's planes (:func:`watch_entry`).
 """
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 import math
-from typing import Callable, Optional, Tuple
+from typing import Optional
 
 import numpy as np
 
@@ -128,7 +129,7 @@ def mean_depth(s: Situation) -> float:
     return s.launcher.position[2] if s.z_mean is None else s.z_mean
 
 
-def heave(s: Situation, period: float, T: float) -> Tuple[float, float]:
+def heave(s: Situation, period: float, T: float) -> tuple[float, float]:
     """Heave excursion about the mean [m] and its rate [m/s], T seconds ahead."""
     w = 2 * math.pi / period
     zc = s.launcher.position[2] - mean_depth(s)
@@ -286,7 +287,7 @@ def nose_shift_since_plan(p: GuidanceParams, s: Situation, plan_current: np.ndar
 
 def stage1_offset(p: GuidanceParams, s: Situation, station_ref: np.ndarray, plan_current: np.ndarray,
                   arrival_left: Optional[float], remaining: Callable[[np.ndarray], float],
-                  pos: np.ndarray) -> Tuple[np.ndarray, float]:
+                  pos: np.ndarray) -> tuple[np.ndarray, float]:
     """Where the stage-1 path is flown from where it was planned [m, NED], and the plan's time
     left at the docking speed [s].
 
@@ -302,7 +303,8 @@ def stage1_offset(p: GuidanceParams, s: Situation, station_ref: np.ndarray, plan
     now); extrapolating the present speed instead moved the path 7 cm at once
     when stage 1 began during a change of speed.
     """
-    o = heave_aim(s, p.heave_period) + station_shift(p, s, station_ref) - nose_shift_since_plan(p, s, plan_current)
+    o = (heave_aim(s, p.heave_period) + station_shift(p, s, station_ref)
+         - nose_shift_since_plan(p, s, plan_current))
     t_left = remaining(pos - o) / s.u_dock
     if arrival_left is None:
         arrival_left = t_left
@@ -343,7 +345,7 @@ class EntryWatch:
 
 
 def watch_entry(watch: EntryWatch, nose: np.ndarray, hull_x: np.ndarray, launcher: LauncherState,
-                funnel_length: float) -> Tuple[EntryWatch, Optional[float]]:
+                funnel_length: float) -> tuple[EntryWatch, Optional[float]]:
     """The watch after this step's sample of the nose, and the hull's angle at the docking
     plane [rad] once the nose has reached it (else None).
 

@@ -15,8 +15,8 @@ the geometry is the pure functions of :mod:`auvdock_guidance.geometry`.
   point ``homing_offset`` (10 m) in front, where docking starts: the run-in
   lets the path-tracking error of a long homing settle before stage 1.
 * Stage 1 (4.2.1, Fig. 5): plan to the stage-2 entry point (``stage2_offset``,
-  2 m in front; the paper's 5 m, see GuidanceParams), predict where the launcher will be after the tracking time
-  T = L / u, re-plan to that, and repeat until the path's end moves less than
+  2 m in front; the paper's 5 m, see GuidanceParams), predict where the launcher will be
+  after the tracking time T = L / u, re-plan to that, and repeat until the path's end moves less than
   ``replan_tol``.  Before planning, the failure judgement (sec. 6) is made; if
   docking is not possible a retry path is flown to ``retry_offset`` in front
   of the launcher (a go-around) and stage 1 starts again.
@@ -61,12 +61,39 @@ from auvdock_fmu_base.signals import Phase
 
 from .docking_judgement import docking_possible
 from .docking_transitions import TRANSITIONS, Frame
-from .geometry import (EntryWatch, LauncherState, Situation, axis_offset, axis_reference, heave_aim,
-                       nose_shift_rate, observe_heave, predict, stage1_offset, target_point,
-                       target_tangent, terminal_pursuit, unit, watch_entry)
-from .guidance_state import (ApproachContext, AxisHold, GuidanceLog, GuidanceMemory, GuidanceState,
-                             GuidanceStep, LineHold, LineLeadIn, PathHold, PathLeadIn, PendingPlan, PlanKind,
-                             PlanTarget, Stage1Tracking)
+from .geometry import (
+    EntryWatch,
+    LauncherState,
+    Situation,
+    axis_offset,
+    axis_reference,
+    heave_aim,
+    nose_shift_rate,
+    observe_heave,
+    predict,
+    stage1_offset,
+    target_point,
+    target_tangent,
+    terminal_pursuit,
+    unit,
+    watch_entry,
+)
+from .guidance_state import (
+    ApproachContext,
+    AxisHold,
+    GuidanceLog,
+    GuidanceMemory,
+    GuidanceState,
+    GuidanceStep,
+    LineHold,
+    LineLeadIn,
+    PathHold,
+    PathLeadIn,
+    PendingPlan,
+    PlanKind,
+    PlanTarget,
+    Stage1Tracking,
+)
 from .homing_path import PlannerSettings
 from .parameters import CLOSING_MARGIN, U_DOCK_MIN, GuidanceParams
 from .path_follower import PathFollower

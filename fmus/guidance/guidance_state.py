@@ -9,7 +9,7 @@ optional field has one meaning for None, said where it is declared.
 """
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Annotated, List, Optional, Union
+from typing import Annotated, Optional, Union
 
 import numpy as np
 
@@ -21,15 +21,15 @@ from .path_follower import PathFollower
 from .predicted_plan import PredictedPlan
 from .reference import TrackReference
 
-__all__ = ["GuidanceMemory", "LineHold", "AxisHold", "PathHold", "Hold", "LineLeadIn", "PathLeadIn", "LeadIn", "PlanKind",
-           "PlanTarget", "PendingPlan", "Stage1Tracking", "GuidanceState", "GuidanceLog",
+__all__ = ["GuidanceMemory", "LineHold", "AxisHold", "PathHold", "Hold", "LineLeadIn", "PathLeadIn", "LeadIn",
+           "PlanKind", "PlanTarget", "PendingPlan", "Stage1Tracking", "GuidanceState", "GuidanceLog",
            "ApproachContext", "GuidanceStep"]
 
 
 _Speed = Annotated[float, Num(0.0, 100.0)]             # [m/s]
 _Samples = Annotated[np.ndarray, Shape(("n", 3))]
 _Tally = Annotated[int, Count(0, 2 ** 31 - 1)]
-_Tallies = Annotated[List[_Tally], Items(100_000)]
+_Tallies = Annotated[list[_Tally], Items(100_000)]
 
 
 @dataclass
@@ -181,7 +181,7 @@ class GuidanceLog:
     plan_fallbacks: _Tally = 0      # of their iterations, those with no feasible cubic (Dubins flown)
     plan_slices: _Tallies = field(default_factory=list)   # control steps each plan took
     # messages for the host's log, taken by the shell
-    events: Annotated[List[Annotated[str, Text(max_len=8192)]], Items(1000)] = field(default_factory=list)
+    events: Annotated[list[Annotated[str, Text(max_len=8192)]], Items(1000)] = field(default_factory=list)
 
 
 @dataclass

@@ -48,7 +48,7 @@ How it is made fast and exact
 """
 from dataclasses import dataclass, field
 import math
-from typing import Annotated, List, Optional, Set, Tuple, Union
+from typing import Annotated, Optional, Union
 
 import numpy as np
 
@@ -121,7 +121,7 @@ MAX_SEGMENTS = 64
 class CubicPath:
     """Consecutive cubic segments (coefficients (a, b, c, d) per segment) with their checks."""
 
-    segments: Annotated[List[Tuple[Vec3, Vec3, Vec3, Vec3]], Items(MAX_SEGMENTS)]
+    segments: Annotated[list[tuple[Vec3, Vec3, Vec3, Vec3]], Items(MAX_SEGMENTS)]
     length: MaybeNan = 0.0
     min_radius: MaybeNan = 0.0   # on the fine grid [m] (inf: straight)
     min_speed: MaybeNan = 0.0    # min |r'| relative to the segment chord
@@ -306,7 +306,8 @@ class _Problem:
         s = self.s
         points, tangents = [self.p0], [(s * x[0], self.t0)]
         for k in range(self.n_seg - 1):
-            la, lb, q, psi, gam = x[2 + 7 * k], x[3 + 7 * k], x[4 + 7 * k:7 + 7 * k], x[7 + 7 * k], x[8 + 7 * k]
+            la, lb, q = x[2 + 7 * k], x[3 + 7 * k], x[4 + 7 * k:7 + 7 * k]
+            psi, gam = x[7 + 7 * k], x[8 + 7 * k]
             tm = unit_vector(psi, gam)
             points.append(self.p0 + s * q)
             tangents += [(s * la, tm), (s * lb, tm)]
@@ -634,7 +635,7 @@ class HomingPathPlanner:
     t1: Vec3
     warm: Optional[CubicPath]      # the plan it starts from; None: none
     next_candidate: Annotated[int, Count(0, MAX_SEGMENTS)]   # candidates set up so far
-    tried: Annotated[Set[int], Items(MAX_SEGMENTS)]          # the numbers of segments tried
+    tried: Annotated[set[int], Items(MAX_SEGMENTS)]          # the numbers of segments tried
     best: Optional[Path]           # the best candidate so far; None: none yet
     result: Optional[Path]         # the path, once planned
     slices: Annotated[int, Count(0)]
@@ -775,7 +776,8 @@ class HomingPathPlanner:
         if not path.success and sol.status == 0 and self._exchanges < st.exchanges:
             self._exchanges += 1
             problem.add_samples(worst)
-            self._solver = ResumableSLSQP(problem, sol.x, self._bounds, st.maxiter, OBJECTIVE_WEIGHT * st.ftol)
+            self._solver = ResumableSLSQP(problem, sol.x, self._bounds, st.maxiter,
+                                          OBJECTIVE_WEIGHT * st.ftol)
             return
         feasible = [p for p in (path, self._start_path) if p.success]
         cand = min(feasible, key=lambda p: p.length) if feasible else path

@@ -1,7 +1,8 @@
 # predicted_plan.py - the paper's Fig. 5 prediction loop, planned anytime
 """Plan to where the target will be when the path has been flown, a bounded slice per step."""
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Annotated, Callable, Optional
+from typing import Annotated, Optional
 
 import numpy as np
 

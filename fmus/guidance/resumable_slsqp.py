@@ -9,8 +9,8 @@ the loop of ``scipy.optimize._slsqp_py._minimize_slsqp`` (scipy >= 1.16): the
 core returns whenever it needs the objective, the constraints or their
 derivatives, and its whole state is a few scalars and arrays
 (:class:`SlsqpIterate`).  Between two calls the solve can be left, kept
-(saved with the FMU state), and resumed.  The iterates are those of ``scipy.optimize.minimize(method="SLSQP")``
-bit for bit (tested), whatever the slicing.
+(saved with the FMU state), and resumed.  The iterates are those of
+``scipy.optimize.minimize(method="SLSQP")`` bit for bit (tested), whatever the slicing.
 
 Running ``minimize`` in a worker thread paused from its callback was tried
 first: with OpenBLAS's own threads on a 2-core machine, SLSQP's QP steps then
@@ -91,7 +91,8 @@ class SlsqpVariables:
     reset: Annotated[int, Count(0, 1000)]
     iter: Annotated[int, _ITERATIONS]
     line: Annotated[int, Count(0, 1000)]
-    mode: Annotated[int, Count(-1, 1)]      # paused: -1 gradients or 1 values wanted (0 before the first call)
+    # paused: -1 gradients or 1 values wanted (0 before the first call)
+    mode: Annotated[int, Count(-1, 1)]
 
     def core(self, m, n, itermax):
         """The dict the core takes and updates."""

@@ -5,8 +5,9 @@ action; :func:`run_transitions` takes the first row whose phase and guard match,
 The same rows render the documentation (:func:`transition_table_markdown`,
 :func:`transition_diagram_mermaid`), so the table in the docs is the table the code runs.
 """
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence, Tuple
+from typing import Optional
 
 __all__ = ["Transition", "run_transitions", "transition_table_markdown", "transition_diagram_mermaid"]
 
@@ -24,12 +25,12 @@ class Transition:
     to : tuple              the phases the action can lead to (for the diagram; empty: stays)
     """
 
-    phases: Tuple
+    phases: tuple
     when: str
     then: str
     guard: Callable
     action: Optional[Callable] = None
-    to: Tuple = ()
+    to: tuple = ()
 
 
 def run_transitions(table: Sequence[Transition], phase, machine, frame) -> Optional[Transition]:

@@ -2,7 +2,7 @@
 """Launcher FMU: the moving docking point and the water velocity at the vehicle."""
 from dataclasses import dataclass
 import math
-from typing import Annotated, Dict
+from typing import Annotated
 
 from pythonfmu import DefaultExperiment, Fmi2Causality
 
@@ -56,13 +56,14 @@ _STATION = {
 # vehicle state inputs, from the plant outputs of the same names
 _VEHICLE = (("phi", "rad", "vehicle roll angle, zyx Euler"), ("theta", "rad", "vehicle pitch angle"),
             ("psi", "rad", "vehicle heading, NED"), ("u", "m/s", "vehicle surge velocity, body frame"),
-            ("v", "m/s", "vehicle sway velocity, body frame"), ("w", "m/s", "vehicle heave velocity, body frame"),
+            ("v", "m/s", "vehicle sway velocity, body frame"),
+            ("w", "m/s", "vehicle heave velocity, body frame"),
             ("p", "rad/s", "vehicle roll rate, body frame"), ("q", "rad/s", "vehicle pitch rate, body frame"),
             ("r", "rad/s", "vehicle yaw rate, body frame"))
 # the water's rate at the vehicle (added after the judgement, so registered last)
-_CURRENT_RATE = (("current_dot_x", "m/s2", "rate of the water velocity at the vehicle, north (feeds the plant)"),
-                 ("current_dot_y", "m/s2", "rate of the water velocity at the vehicle, east (feeds the plant)"),
-                 ("current_dot_z", "m/s2", "rate of the water velocity at the vehicle, down (feeds the plant)"))
+_CURRENT_RATE = tuple((f"current_dot_{axis}", "m/s2",
+                       f"rate of the water velocity at the vehicle, {text} (feeds the plant)")
+                      for axis, text in (("x", "north"), ("y", "east"), ("z", "down")))
 # judgement outputs: name -> (kind, unit, description, attribute of CaptureJudge)
 _JUDGEMENT = {
     "captured": ("Boolean", None, "the vehicle is captured by the station (latched; ground truth)",
@@ -98,7 +99,7 @@ class LauncherModelState:
     outputs then, and the capture judge (its motion and current are rebuilt from the parameters)."""
 
     t: float
-    out: Annotated[Dict[str, float], Keys(_STATION_OUTPUTS)]
+    out: Annotated[dict[str, float], Keys(_STATION_OUTPUTS)]
     judge: JudgeState
 
 

@@ -53,7 +53,7 @@ parameter of the Launcher FMU so that a user enters the station they have:
 """
 from dataclasses import dataclass
 import math
-from typing import Annotated, Optional, Tuple
+from typing import Annotated, Optional
 
 from auvdock_fmu_base.state_codec import Count
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
@@ -116,7 +116,8 @@ def vehicle_nose(pose, velocity, nose_offset):
     """
     X, Y, Z, phi, th, psi = pose
     u, v, w, p, q, r = velocity
-    cf, sf, ct, st, cp, sp = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th), math.cos(psi), math.sin(psi)
+    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(th), math.sin(th)
+    cp, sp = math.cos(psi), math.sin(psi)
     # columns of the body-to-NED rotation R(phi, theta, psi) (Fossen 2011, eq. 2.18)
     c1 = (cp * ct, sp * ct, -st)
     c2 = (cp * st * sf - sp * cf, sp * st * sf + cp * cf, ct * sf)
@@ -132,7 +133,7 @@ def vehicle_nose(pose, velocity, nose_offset):
 class _Sample:
     t: float
     s: float            # nose along the axis, from the docking plane (negative in front) [m]
-    lat: Tuple[float, float]   # nose across the axis: (horizontal, down) [m]
+    lat: tuple[float, float]   # nose across the axis: (horizontal, down) [m]
     hull: float         # hull-x-to-axis angle [rad]
     closing: float      # nose speed along the axis relative to the cage [m/s]
 

@@ -6,8 +6,15 @@ from typing import Optional
 from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
-from auvdock_fmu_base.signals import (CURRENT, CURRENT_RATE, LAUNCHER, NAVIGATED, RIGID_BODY_STATES, SIGNAL_UNITS,
-                                      navigated)
+from auvdock_fmu_base.signals import (
+    CURRENT,
+    CURRENT_RATE,
+    LAUNCHER,
+    NAVIGATED,
+    RIGID_BODY_STATES,
+    SIGNAL_UNITS,
+    navigated,
+)
 from auvdock_navigation.estimator import Navigator, NavigatorState, Truth
 from auvdock_navigation.parameters import MAX_WATER, PARAMETER_DOCS, SIGNED, NavigationParams
 
@@ -52,7 +59,8 @@ class Navigation(CheckedSlave):
         for name in NAVIGATED:
             # direct feed-through: the sensors sample the inputs at this communication point
             self.add_variable(navigated(name), causality=OUT, unit=SIGNAL_UNITS[name],
-                              description=f"navigation estimate of {name} (feeds the controller input {name})",
+                              description=f"navigation estimate of {name} "
+                                          f"(feeds the controller input {name})",
                               depends_on=list(NAVIGATED), getter=lambda n=name: self._solution()[0][n])
         for out, key, text in _COUNTS:
             self.add_variable(out, "Integer", causality=OUT, description=text, depends_on=list(NAVIGATED),
@@ -61,7 +69,8 @@ class Navigation(CheckedSlave):
                           description="1-sigma horizontal position error the filter believes",
                           getter=lambda: self._solution()[3][0])
         self.add_variable("relative_sigma", causality=OUT, unit="m", depends_on=list(NAVIGATED),
-                          description="1-sigma error of the station relative to the vehicle the filter believes",
+                          description="1-sigma error of the station relative to the vehicle the filter "
+                                      "believes",
                           getter=lambda: self._solution()[3][1])
         self.perfect = False
         self.add_variable("perfect", "Boolean", causality=PAR, variability=Fmi2Variability.fixed,
@@ -89,8 +98,8 @@ class Navigation(CheckedSlave):
                      self.launcher_Z_mean)   # (the mean depth is estimated; its input sets the prior)
 
     def _params(self):
-        p = NavigationParams(**{f.name: (bool if isinstance(f.default, bool) else float)(getattr(self, f.name))
-                                for f in fields(NavigationParams)})
+        p = NavigationParams(**{f.name: (bool if isinstance(f.default, bool) else float)(
+                                    getattr(self, f.name)) for f in fields(NavigationParams)})
         problems = p.problems()
         if problems:
             raise ValueError("; ".join(problems))

@@ -46,7 +46,7 @@ rejected and counted.
 import copy
 from dataclasses import dataclass
 import math
-from typing import Annotated, Dict, List, Optional, Tuple
+from typing import Annotated, Optional
 
 import numpy as np
 
@@ -54,9 +54,20 @@ from auvdock_fmu_base.kinematics import rotation_zyx
 from auvdock_fmu_base.state_codec import Count, Items, Keys, Shape, Text, Vec3
 
 from .parameters import MAX_DELAY, NavigationParams
-from .sensors import (SOUND_SPEED, SampleClock, ahrs_sample, attitude_turn_covariance, bias_draws,
-                      depth_sample, draws, dvl_sample, lbl_sample, ranging_covariance, ranging_debiased,
-                      ranging_sample)
+from .sensors import (
+    SOUND_SPEED,
+    SampleClock,
+    ahrs_sample,
+    attitude_turn_covariance,
+    bias_draws,
+    depth_sample,
+    draws,
+    dvl_sample,
+    lbl_sample,
+    ranging_covariance,
+    ranging_debiased,
+    ranging_sample,
+)
 
 __all__ = ["Truth", "Navigator", "NavigatorState", "HISTORY"]
 
@@ -154,10 +165,10 @@ class NavigatorState:
     bias_ahrs: _array((6,))
     bias_depth: float
     bias_imu: Vec3
-    clocks: Annotated[Dict[str, SampleClock], Keys(_SENSORS)]
-    pending: Annotated[List[PendingSample], Items(10_000)]
-    history: Annotated[List[HistoryEntry], Items(10_000)]
-    counts: Annotated[Dict[str, Annotated[int, Count(0)]], Keys(_COUNTS)]
+    clocks: Annotated[dict[str, SampleClock], Keys(_SENSORS)]
+    pending: Annotated[list[PendingSample], Items(10_000)]
+    history: Annotated[list[HistoryEntry], Items(10_000)]
+    counts: Annotated[dict[str, Annotated[int, Count(0)]], Keys(_COUNTS)]
     att: _array((6,))
     x: _array((11,))
     P: _array((11, 11))
@@ -165,7 +176,7 @@ class NavigatorState:
     dock_psi_var: float
     vel: _array((3, 2))
     Pv: _array((3, 2, 2))
-    imu_prev: Tuple[float, Vec3]
+    imu_prev: tuple[float, Vec3]
     cur_nis: Vec3
     cur: _array((3, "c"))
     Pc: _array((3, "c", "c"))

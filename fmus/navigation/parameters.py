@@ -115,7 +115,8 @@ class NavigationParams:
         at ``speed`` over ground [m^2/s]: the DVL's bottom-track noise, and the compass's noise
         turned into a velocity across the track, q = sigma_dvl^2 T_dvl + (U sigma_psi)^2 T_ahrs.
         The biases (compass, DVL) are the constant part and not in it."""
-        return self.dvl_noise ** 2 * self.dvl_period + (speed * self.ahrs_heading_noise) ** 2 * self.ahrs_period
+        return (self.dvl_noise ** 2 * self.dvl_period
+                + (speed * self.ahrs_heading_noise) ** 2 * self.ahrs_period)
 
     def problems(self):
         """What is wrong with these figures, in words (empty if nothing)."""

@@ -63,7 +63,8 @@ __all__ = ["SensorSpec", "RangingSpec", "SENSOR_IDS", "SampleClock", "draws", "b
 SOUND_SPEED = 1500.0        # [m/s], for the acoustic travel time
 
 # the key of each sensor's noise stream (part of the reproducibility contract: do not renumber)
-SENSOR_IDS = {"dvl": 1, "ahrs": 2, "depth": 3, "lbl": 4, "usbl": 5, "camera": 6, "prior": 7, "imu": 8, "water_prior": 9}
+SENSOR_IDS = {"dvl": 1, "ahrs": 2, "depth": 3, "lbl": 4, "usbl": 5, "camera": 6, "prior": 7, "imu": 8,
+              "water_prior": 9}
 _BIAS_SAMPLE = 2 ** 32 - 1  # the sample index reserved for a sensor's turn-on bias
 
 

@@ -1,8 +1,8 @@
 # auvdock_smc_fmu.py - pythonfmu shell of the sliding-mode autopilot; no control law here
 """SmcController FMU: four-mode SMC (paper sec. 3), one update per communication step (10 Hz)."""
-import math
 from dataclasses import dataclass, replace
-from typing import Annotated, Dict
+import math
+from typing import Annotated
 
 from pythonfmu import DefaultExperiment, Fmi2Causality
 
@@ -20,7 +20,7 @@ class SmcControlState:
     """The SMC's state between steps, and its sliding variables (the s_* outputs)."""
 
     law: SmcState
-    s: Annotated[Dict[str, float], Keys(tuple(m for m, _ in _SURFACES))]
+    s: Annotated[dict[str, float], Keys(tuple(m for m, _ in _SURFACES))]
 
 
 class SmcController(AutopilotSlave):

@@ -36,7 +36,8 @@ class ModeSpec:
     name: str
     states: tuple      # names among the plant's 12 rigid-body states
     rate: str          # the matched (rate) state, whose coefficient in S is 1
-    input: str         # 'n', 'delta_s' (= delta_sp + delta_ss), 'delta_r', 'delta_rol' (= delta_sp - delta_ss)
+    # 'n', 'delta_s' (= delta_sp + delta_ss), 'delta_r', 'delta_rol' (= delta_sp - delta_ss)
+    input: str
     tracked: str       # the state whose error may be integrated (integral action)
 
 

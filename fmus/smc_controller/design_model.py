@@ -38,8 +38,8 @@ from scipy.optimize import brentq, least_squares
 from auvdock_fmu_base.integration import integrate_fixed
 from auvdock_fmu_base.kinematics import rotation_zyx_rows
 
-__all__ = ["FEATURES", "REGRESSORS", "REGRESSOR_COLUMNS", "DOFS", "ServoModel", "DesignModel", "DesignTrim", "features",
-           "load_design_model"]
+__all__ = ["FEATURES", "REGRESSORS", "REGRESSOR_COLUMNS", "DOFS", "ServoModel", "DesignModel", "DesignTrim",
+           "features", "load_design_model"]
 
 # Every regressor, by name; nu_r = (u v w p q r), d_r the rudder, d_s = d_sp + d_ss the
 # stern-plane sum, d_rol = d_sp - d_ss the difference, n the propeller [rps].

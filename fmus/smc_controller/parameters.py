@@ -43,7 +43,8 @@ class SmcGains:
     # Surge: s = (u - u_ref) + S_zeta int(u - u_ref) [m/s]; the 1 s propeller
     # lag sets how fast it may be.
     surge: ModeGains = ModeGains((-0.2,), 0.4, 0.12, 0.12, True)
-    # Dive: s = q + S_gamma (gamma - gamma_d) + S_Z e_Z + S_zeta int(e_Z) [rad/s], gamma the flight-path angle.
+    # Dive: s = q + S_gamma (gamma - gamma_d) + S_Z e_Z + S_zeta int(e_Z) [rad/s], gamma the
+    # flight-path angle.
     # Poles about 3 s: a 2 m depth change in about 15 s, well inside the
     # +-30 deg planes; the integral (slowest pole) removes the steady offset a
     # wrong buoyancy, lift or added mass would leave inside the boundary layer.

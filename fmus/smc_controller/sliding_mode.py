@@ -34,7 +34,7 @@ commands leave the limits, s returns to its layer at the rate lam.
 import copy
 from dataclasses import dataclass
 import math
-from typing import Annotated, Dict, Optional, Tuple
+from typing import Annotated, Optional
 
 import numpy as np
 
@@ -43,8 +43,7 @@ from auvdock_fmu_base.state_codec import Count, Keys, Shape
 from auvdock_fmu_base.vehicle import FIN_POST_X
 from auvdock_guidance.reference import LineReference, TrackReference
 
-from .design import (CONTROL_INPUTS, MODES, linearize, mode_model,
-                     sliding_surface, with_integral)
+from .design import CONTROL_INPUTS, MODES, linearize, mode_model, sliding_surface, with_integral
 from .design_model import load_design_model
 from .parameters import DEFAULT_GAINS
 
@@ -134,8 +133,8 @@ class SmcState:
 
     actuators: Annotated[np.ndarray, Shape((4,))]
     applied: Annotated[np.ndarray, Shape((4,))]
-    integrals: Annotated[Dict[str, float], Keys(tuple(m.name for m in MODES))]
-    flow_turn: Optional[Tuple[float, float]]
+    integrals: Annotated[dict[str, float], Keys(tuple(m.name for m in MODES))]
+    flow_turn: Optional[tuple[float, float]]
     model_error: Optional[Annotated[np.ndarray, Shape((18,), finite=False)]]
     after_go_around: bool
     axis_approach: bool
@@ -253,7 +252,8 @@ class SlidingModeController:
         if s.model_error is not None:
             ctrl.model_error = ModelErrorEstimator(self.model_error.tau, self.model_error.bound)
             ctrl.model_error.state = s.model_error
-        ctrl.after_go_around, ctrl.axis_approach, ctrl.approach = s.after_go_around, s.axis_approach, s.approach
+        ctrl.after_go_around, ctrl.axis_approach = s.after_go_around, s.axis_approach
+        ctrl.approach = s.approach
         ctrl._integrals_approach = s.integrals_approach
         return ctrl
 
@@ -293,8 +293,10 @@ class SlidingModeController:
         spsi, cpsi = math.sin(psi), math.cos(psi)
         emax = self.gains.e_max
         # NED velocity J(eta) nu, exact
-        X_dot = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
-        Y_dot = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w
+        X_dot = (cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v
+                 + (spsi * sphi + cpsi * cphi * sth) * w)
+        Y_dot = (spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v
+                 + (-cpsi * sphi + sth * spsi * cphi) * w)
         Z_dot = -sth * u + cth * sphi * v + cth * cphi * w
         U_h = max(math.hypot(X_dot, Y_dot), 0.3)
         U = max(math.sqrt(X_dot**2 + Y_dot**2 + Z_dot**2), 0.3)
