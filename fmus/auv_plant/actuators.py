@@ -1,17 +1,22 @@
 # actuators.py - command saturation, first-order lag and rate limit
 """Propeller and fin servos: x_dot = clip((sat(x_cmd) - x) / T, -rate, rate)."""
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
+
+from .parameters import RemusParameters
 
 __all__ = ["saturate_commands", "actuator_rates"]
 
 
-def saturate_commands(p, cmd):
+def saturate_commands(p: RemusParameters, cmd: ArrayLike) -> np.ndarray:
     """Clip [n, delta_r, delta_sp, delta_ss] commands to +-n_max [rps] and +-fin_max [rad]."""
     lim = np.array([p.n_max, p.fin_max, p.fin_max, p.fin_max])
     return np.clip(cmd, -lim, lim)
 
 
-def actuator_rates(p, cmd, actual):
+def actuator_rates(p: RemusParameters, cmd: Sequence[float], actual: Sequence[float]) -> tuple:
     """Rates of the actual actuator positions [n, delta_r, delta_sp, delta_ss] for a (saturated) command.
 
     A tuple of 4 floats, written in scalars: it runs at every RK4 stage of the plant.

@@ -23,10 +23,12 @@ Faltinsen 1990, ch. 7).  With the added-mass term, a neutrally buoyant body
 in a long wave moves with the water.  For a current constant in time both
 vanish and this is Fossen's (2021, sec. 10.3) irrotational-current form.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.kinematics import rotation_zyx_rows
 from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
@@ -90,7 +92,9 @@ def _sum6(*terms):
     return [sum(column) for column in zip(*terms)]
 
 
-def generalized_forces(model, nu, eta, actual, current_ned, current_rate_ned=(0.0, 0.0, 0.0)):
+def generalized_forces(model: "PlantModel", nu: Sequence[float], eta: Sequence[float],
+                       actual: Sequence[float], current_ned: Sequence[float],
+                       current_rate_ned: Sequence[float] = (0.0, 0.0, 0.0)) -> tuple[list, list]:
     """Everything but the inertia: returns (rhs, nu_r) with M nu_dot = rhs.
 
     Parameters
@@ -147,7 +151,7 @@ def generalized_forces(model, nu, eta, actual, current_ned, current_rate_ned=(0.
     return rhs, nu_r
 
 
-def state_derivative(t, x, u, model):
+def state_derivative(t: float, x: ArrayLike, u: ArrayLike, model: "PlantModel") -> np.ndarray:
     """x_dot = f(t, x, u) for the 16-state plant (python-control's updfcn signature).
 
     Raises
@@ -181,7 +185,7 @@ def state_derivative(t, x, u, model):
     return x_dot
 
 
-def inputs_after(u, dt):
+def inputs_after(u: ArrayLike, dt: float) -> np.ndarray:
     """The input vector dt seconds on, the water velocity advanced by its rate (first-order hold).
 
     A host holds every input over a communication step; the water velocity of

@@ -5,15 +5,18 @@ Each force function returns a generalised force tau = (X, Y, Z, K, M, N) in
 body axes (forces in N, moments in N m about the CB), on the right-hand side
 of M nu_dot + C nu + D nu + g = tau, as a tuple of floats.
 """
+from collections.abc import Sequence
 import math
 
 import numpy as np
+
+from .parameters import RemusParameters
 
 __all__ = ["linear_damping_matrix", "linear_damping_at_rest", "quadratic_drag", "body_lift", "FINS",
            "fin_forces", "propeller_forces", "propeller_speed_for_thrust"]
 
 
-def linear_damping_matrix(p, M, U_r):
+def linear_damping_matrix(p: RemusParameters, M: np.ndarray, U_r: float) -> np.ndarray:
     """Low-speed linear damping D_L(U_r), faded out with exp(-k U_r) (after Fossen 2021).
 
     D_L = diag(M11/T_surge, M22/T_sway, M33/T_heave, 2 zeta_roll w_roll M44,
@@ -22,7 +25,7 @@ def linear_damping_matrix(p, M, U_r):
     return np.diag(np.asarray(linear_damping_at_rest(p, M)) * math.exp(-p.linear_damping_fade * U_r))
 
 
-def linear_damping_at_rest(p, M):
+def linear_damping_at_rest(p: RemusParameters, M: np.ndarray) -> tuple:
     """The diagonal of D_L(0) (see :func:`linear_damping_matrix`), a constant of the model."""
     bg = p.z_g * p.W - p.z_b * p.B
     w_roll = math.sqrt(bg / M[3, 3])
@@ -36,7 +39,7 @@ def linear_damping_at_rest(p, M):
 # four times per RK4 sub-step, where numpy's per-call overhead on 6-vectors
 # would cost more than the arithmetic.
 
-def quadratic_drag(p, nu_r):
+def quadratic_drag(p: RemusParameters, nu_r: Sequence[float]) -> tuple:
     """Axial and cross-flow drag, Prestero eqs. 4.2-4.11 (sign already in the coefficients)."""
     u, v, w, pr, q, r = nu_r
     return (p.X_uu * u * abs(u),
@@ -47,7 +50,7 @@ def quadratic_drag(p, nu_r):
             p.N_vv * v * abs(v) + p.N_rr * r * abs(r))
 
 
-def body_lift(p, nu_r):
+def body_lift(p: RemusParameters, nu_r: Sequence[float]) -> tuple:
     """Hull lift and its moment about the CB, Prestero eqs. 4.34-4.37 (body-lift parts)."""
     u, v, w = nu_r[0], nu_r[1], nu_r[2]
     return (0.0, p.Y_uv_body * u * v, p.Z_uw_body * u * w, 0.0,
@@ -63,7 +66,8 @@ FINS = (("rudder_upper", "vertical", 0.0, -1.0),
         ("stern_starboard", "horizontal", 1.0, 0.0))
 
 
-def fin_forces(p, nu_r, delta_r, delta_sp, delta_ss):
+def fin_forces(p: RemusParameters, nu_r: Sequence[float], delta_r: float, delta_sp: float,
+               delta_ss: float) -> tuple[tuple, tuple]:
     """Lift and induced drag of the four fins, each at its own position (r x F).
 
     For each fin the local flow is v_fin = v_r + omega x r_fin.  The effective
@@ -115,7 +119,7 @@ def fin_forces(p, nu_r, delta_r, delta_sp, delta_ss):
     return (X, Y, Z, K, M, N), tuple(alpha)
 
 
-def propeller_forces(p, n, u_r):
+def propeller_forces(p: RemusParameters, n: float, u_r: float) -> tuple:
     """Thrust and shaft torque reaction, K_T and K_Q linear in the advance ratio J.
 
     T = rho D^4 K_T(J) n|n|, Q = rho D^5 K_Q(J) n|n|, J = (1-w) u_r / (n D)
@@ -135,7 +139,7 @@ def propeller_forces(p, n, u_r):
     return ((1.0 - p.thrust_deduction) * T, 0.0, 0.0, -Q, 0.0, 0.0)
 
 
-def propeller_speed_for_thrust(p, X, u_r):
+def propeller_speed_for_thrust(p: RemusParameters, X: float, u_r: float) -> float:
     """Inverse of :func:`propeller_forces` for the surge force: the n [rps] giving net thrust X [N]."""
     D = p.prop_diameter
     c = p.rho * D**4 * (1.0 - p.thrust_deduction)

@@ -192,7 +192,7 @@ COEFFICIENT_SETS = {0: REMUS100, 1: REMUS100_UNADJUSTED, 2: REMUS100_DSTO}
 TABLE_8_2_COEFFICIENTS = ("Y_vv", "Z_ww", "K_pp", "K_pdot", "M_qq", "N_rr")
 
 
-def toward_unadjusted(p, fraction):
+def toward_unadjusted(p: RemusParameters, fraction: float) -> RemusParameters:
     """Return ``p`` with the Table 8.2 corrections undone to the power ``fraction``.
 
     Each corrected coefficient c becomes c (c_unadjusted / c_adjusted)^fraction: 0 leaves
@@ -206,7 +206,8 @@ def toward_unadjusted(p, fraction):
                          ** fraction for k in TABLE_8_2_COEFFICIENTS})
 
 
-def with_uncertainty(p, *, added_mass=1.0, damping=1.0, lift=1.0, thrust=1.0):
+def with_uncertainty(p: RemusParameters, *, added_mass: float = 1.0, damping: float = 1.0,
+                     lift: float = 1.0, thrust: float = 1.0) -> RemusParameters:
     """Return a copy of ``p`` with coefficient groups scaled.
 
     Parameters

@@ -1,16 +1,21 @@
 # rigid_body.py - inertia, Coriolis-centripetal and restoring terms (Fossen 2021, ch. 3-4)
 """Mass matrices, the Coriolis-centripetal matrix of a symmetric inertia, and g(eta)."""
+from collections.abc import Sequence
 import math
+from typing import Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.kinematics import skew
+
+from .parameters import RemusParameters
 
 __all__ = ["rigid_body_mass_matrix", "added_mass_matrix", "coriolis_matrix",
            "coriolis_forces", "restoring_forces"]
 
 
-def rigid_body_mass_matrix(p):
+def rigid_body_mass_matrix(p: RemusParameters) -> np.ndarray:
     """M_RB about the body origin (CB): [[m I, -m S(r_g)], [m S(r_g), I_o]] (Fossen eq. 3.44)."""
     m = p.m
     r_g = np.array([p.x_g, p.y_g, p.z_g])
@@ -22,7 +27,7 @@ def rigid_body_mass_matrix(p):
     return M
 
 
-def added_mass_matrix(p):
+def added_mass_matrix(p: RemusParameters) -> np.ndarray:
     """M_A = -[hydrodynamic derivatives]; symmetric for REMUS (Y_rdot = N_vdot, Z_qdot = M_wdot)."""
     M = -np.diag([p.X_udot, p.Y_vdot, p.Z_wdot, p.K_pdot, p.M_qdot, p.N_rdot])
     M[1, 5] = -p.Y_rdot
@@ -32,7 +37,7 @@ def added_mass_matrix(p):
     return M
 
 
-def coriolis_matrix(M, nu):
+def coriolis_matrix(M: np.ndarray, nu: ArrayLike) -> np.ndarray:
     """C(nu) from a symmetric 6x6 inertia M (Fossen eq. 3.46 / 6.43).
 
     C = [[0, -S(M11 nu1 + M12 nu2)], [-S(M11 nu1 + M12 nu2), -S(M21 nu1 + M22 nu2)]],
@@ -49,7 +54,7 @@ def coriolis_matrix(M, nu):
     return C
 
 
-def coriolis_forces(M, nu):
+def coriolis_forces(M: Union[np.ndarray, Sequence[Sequence[float]]], nu: Sequence[float]) -> tuple:
     """C(nu) nu of :func:`coriolis_matrix` without forming C: the momentum form (Kirchhoff).
 
     With the momenta [a; b] = M nu (linear, angular) and nu = [v; omega],
@@ -67,7 +72,7 @@ def coriolis_forces(M, nu):
             v1 * a2 - v2 * a1 + w1 * b2 - w2 * b1)
 
 
-def restoring_forces(p, phi, theta):
+def restoring_forces(p: RemusParameters, phi: float, theta: float) -> tuple:
     """g(eta): weight at r_g and buoyancy at r_b, moved to the left-hand side (Fossen eq. 4.6)."""
     W, B = p.W, p.B
     sth, cth = math.sin(theta), math.cos(theta)

@@ -1,6 +1,7 @@
 # trim.py - steady straight-and-level flight of the plant
 """Trim: the actuator positions and attitude that hold straight, level flight."""
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -31,7 +32,7 @@ class TrimPoint:
                          self.delta_s])
 
 
-def trim_straight_level(n, model=None, *, u_guess=2.0):
+def trim_straight_level(n: float, model: Optional[PlantModel] = None, *, u_guess: float = 2.0) -> TrimPoint:
     """Solve x_dot = 0 with p = q = r = 0 and no climb, for propeller speed n [rps].
 
     Unknowns [u, v, w, phi, theta, delta_s, delta_r]; equations nu_dot = 0
@@ -70,7 +71,7 @@ def trim_straight_level(n, model=None, *, u_guess=2.0):
     return TrimPoint(n, u, v, w, phi, theta, dr, ds, float(np.linalg.norm(sol.fun)))
 
 
-def trim_at_speed(u, model=None):
+def trim_at_speed(u: float, model: Optional[PlantModel] = None) -> TrimPoint:
     """Straight, level trim at surge speed u [m/s]: solves for the propeller speed too."""
     from scipy.optimize import brentq
     model = PlantModel.from_parameters() if model is None else model

@@ -1,5 +1,6 @@
 # kinematics.py - Euler-angle kinematics in NED (Fossen 2021, ch. 2), shared by every FMU
 """Rotation and attitude-rate transforms for ZYX Euler angles (phi, theta, psi)."""
+from collections.abc import Sequence
 import math
 
 import numpy as np
@@ -7,19 +8,19 @@ import numpy as np
 __all__ = ["skew", "rotation_zyx", "rotation_zyx_rows", "attitude_rate_transform", "ssa"]
 
 
-def skew(a):
+def skew(a: Sequence[float]) -> np.ndarray:
     """Skew-symmetric matrix S(a), with S(a) b = a x b."""
     return np.array([[0.0, -a[2], a[1]],
                      [a[2], 0.0, -a[0]],
                      [-a[1], a[0], 0.0]])
 
 
-def rotation_zyx(phi, theta, psi):
+def rotation_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     """R_b^n(Theta): body-to-NED rotation, R = Rz(psi) Ry(theta) Rx(phi) (Fossen eq. 2.18)."""
     return np.array(rotation_zyx_rows(phi, theta, psi))
 
 
-def rotation_zyx_rows(phi, theta, psi):
+def rotation_zyx_rows(phi: float, theta: float, psi: float) -> tuple:
     """The rows of :func:`rotation_zyx` as tuples of floats (for scalar code in the plant's inner loop)."""
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, sth = math.cos(theta), math.sin(theta)
@@ -29,7 +30,7 @@ def rotation_zyx_rows(phi, theta, psi):
             (-sth, cth * sphi, cth * cphi))
 
 
-def attitude_rate_transform(phi, theta):
+def attitude_rate_transform(phi: float, theta: float) -> np.ndarray:
     """T(Theta) with Theta_dot = T omega_b (Fossen eq. 2.28); singular at theta = +-pi/2."""
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, tth = math.cos(theta), math.tan(theta)
@@ -38,6 +39,6 @@ def attitude_rate_transform(phi, theta):
                      [0.0, sphi / cth, cphi / cth]])
 
 
-def ssa(angle):
+def ssa(angle: float) -> float:
     """Smallest signed angle, mapped to [-pi, pi)."""
     return (angle + math.pi) % (2.0 * math.pi) - math.pi

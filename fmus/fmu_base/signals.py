@@ -35,7 +35,7 @@ SIGNAL_UNITS = {**dict.fromkeys(("u", "v", "w"), "m/s"), **dict.fromkeys(("p", "
          **dict.fromkeys(("launcher_vx", "launcher_vy", "launcher_vz"), "m/s"), "launcher_psi": "rad"}
 
 
-def navigated(name):
+def navigated(name: str) -> str:
     """The Navigation FMU's output that estimates the true signal ``name``."""
     return name + NAV_SUFFIX
 
@@ -57,6 +57,6 @@ _LEGEND = {Phase.SETPOINT: "setpoint", Phase.HOMING: "homing", Phase.STAGE1: "do
            Phase.RUN_IN: "run-in on the axis"}
 
 
-def phase_legend():
+def phase_legend() -> str:
     """'0 setpoint, 1 homing, ...': the codes as the FMU and the README describe them."""
     return ", ".join(f"{int(p)} {_LEGEND[p]}" for p in Phase)

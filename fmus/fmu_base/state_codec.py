@@ -30,7 +30,7 @@ import json
 import math
 import struct
 import typing
-from typing import Annotated, Optional, Union
+from typing import Annotated, Any, Optional, Union
 
 import numpy as np
 
@@ -457,7 +457,7 @@ def _record(cls):
     return _RECORDS[cls]
 
 
-def spec_for(tp, meta: tuple = ()):
+def spec_for(tp: Any, meta: tuple = ()) -> Any:
     """The spec of a declared type (a type hint, with typing.Annotated metadata)."""
     origin, args = typing.get_origin(tp), typing.get_args(tp)
     if origin is Annotated:
@@ -506,24 +506,24 @@ def spec_for(tp, meta: tuple = ()):
     raise TypeError(f"{tp!r} is not a state type")
 
 
-def record_of(specs: dict):
+def record_of(specs: dict) -> Any:
     """A spec for a dict of named fields, each a declared type (for states composed at run time)."""
     return _MapSpec({name: spec_for(tp) for name, tp in specs.items()})
 
 
-def optional(tp):
+def optional(tp: Any) -> Any:
     """The spec of None or the declared type ``tp`` (a type hint or a spec)."""
     return _OptionalSpec(spec_for(tp))
 
 
-def state_problem(obj) -> Optional[str]:
+def state_problem(obj: Any) -> Optional[str]:
     """What is wrong across the fields of a decoded state (its ``state_problem`` method), or None."""
     check = getattr(type(obj), "state_problem", None)
     return check(obj) if callable(check) else None
 
 
 # -- the bytes --------------------------------------------------------------------------------
-def encode_state(spec, value, fmu: str) -> bytes:
+def encode_state(spec: Any, value: Any, fmu: str) -> bytes:
     """The bytes of ``value``, a state of the declared type ``spec`` of the FMU ``fmu``."""
     ctx = _Ctx()
     tree = {"fmu": fmu, "state": spec_for(spec).encode(value, ctx, "")}
@@ -544,7 +544,7 @@ def _no_constant(name):
     raise StateFormatError(f"{name} is not a JSON number")
 
 
-def decode_state(data: bytes, spec, fmu: str):
+def decode_state(data: bytes, spec: Any, fmu: str) -> Any:
     """The state of declared type ``spec`` saved in ``data`` by the FMU ``fmu``; raises
     StateFormatError, naming the field, for anything else."""
     data = bytes(data)
@@ -573,12 +573,12 @@ def decode_state(data: bytes, spec, fmu: str):
 
 
 # -- live objects and their declared state ----------------------------------------------------------
-def snapshot(obj, state_type: type):
+def snapshot(obj: Any, state_type: type) -> Any:
     """The declared state of ``obj``: ``state_type``'s fields read from its attributes of the same names."""
     return state_type(**{f.name: getattr(obj, f.name) for f in fields(state_type)})
 
 
-def restore_into(obj, state) -> None:
+def restore_into(obj: Any, state: Any) -> None:
     """Set each declared field of ``state`` as the attribute of the same name of ``obj``."""
     for f in fields(state):
         setattr(obj, f.name, getattr(state, f.name))

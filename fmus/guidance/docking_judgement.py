@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = ["PlaneJudgement", "judge_plane", "docking_possible"]
 
@@ -31,7 +32,7 @@ class PlaneJudgement:
     tangents: tuple       # the two tangent directions at P1 (unit vectors)
 
 
-def judge_plane(p1, direction, target, rho=6.0):
+def judge_plane(p1: ArrayLike, direction: ArrayLike, target: ArrayLike, rho: float = 6.0) -> "PlaneJudgement":
     """Judgement in one plane; all arguments 2-D (the plane's coordinates)."""
     p1, d, t = (np.asarray(v, float) for v in (p1, direction, target))
     chord = t - p1
@@ -53,7 +54,8 @@ def judge_plane(p1, direction, target, rho=6.0):
     return PlaneJudgement(abs(angle) <= half + 1e-12, angle, half, centres, tangents)
 
 
-def docking_possible(position, direction, target, rho=6.0):
+def docking_possible(position: ArrayLike, direction: ArrayLike, target: ArrayLike,
+                     rho: float = 6.0) -> tuple[bool, dict]:
     """The judgement in the XY and XZ planes (NED); possible only if both pass.
 
     Returns

@@ -119,7 +119,7 @@ START_PHASES = (Phase.HOMING, Phase.STAGE1)
 """The phases a run can begin in (the controller's ``start_phase``)."""
 
 
-def state_machine_markdown():
+def state_machine_markdown() -> str:
     """The table and its diagram in Markdown, as ``docs/design/guidance-state-machine.md`` holds
     them (a test keeps the two the same)."""
     return (transition_table_markdown(TRANSITIONS) + "\n```mermaid\n"

@@ -11,6 +11,7 @@ against.
 Formulas in normalised form (d = D/rho, alpha, beta the headings relative to
 the chord), after Shkel and Lumelsky (2001).
 """
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 from typing import Annotated
@@ -65,7 +66,7 @@ def _word_lengths(d, a, b):
     return out
 
 
-def dubins_words(start, goal, rho):
+def dubins_words(start: Sequence[float], goal: Sequence[float], rho: float) -> dict:
     """All feasible words: {word: (length [m], (t, p, q) normalised)} from start to goal (x, y, heading)."""
     dx, dy = goal[0] - start[0], goal[1] - start[1]
     d = math.hypot(dx, dy) / rho
@@ -74,7 +75,7 @@ def dubins_words(start, goal, rho):
     return {w: (rho * sum(seg), seg) for w, seg in _word_lengths(d, a, b).items()}
 
 
-def dubins_shortest(start, goal, rho):
+def dubins_shortest(start: Sequence[float], goal: Sequence[float], rho: float) -> tuple[float, str, tuple]:
     """(length [m], word, segments) of the shortest Dubins path."""
     words = dubins_words(start, goal, rho)
     word = min(words, key=lambda w: words[w][0])
@@ -92,7 +93,8 @@ def _advance(x, y, h, kind, ds, rho):
             y + rho * sgn * (-math.cos(h + dh) + math.cos(h)), h + dh)
 
 
-def dubins_pose(start, word, segments, rho, s):
+def dubins_pose(start: Sequence[float], word: str, segments: Sequence[float], rho: float,
+                s: float) -> tuple[float, float, float]:
     """Pose (x, y, heading) at arc length s [m] along a word (clipped to the word's ends)."""
     x, y, h = start
     for kind, length in zip(word, segments):
@@ -102,7 +104,8 @@ def dubins_pose(start, word, segments, rho, s):
     return x, y, h
 
 
-def sample_dubins(start, word, segments, rho, step=0.05):
+def sample_dubins(start: Sequence[float], word: str, segments: Sequence[float], rho: float,
+                  step: float = 0.05) -> np.ndarray:
     """Points (x, y, heading) along a word, integrated exactly arc by arc (for checks and plots)."""
     x, y, h = start
     pts = [(x, y, h)]

@@ -20,6 +20,7 @@ import math
 from typing import Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.state_codec import Vec3
 
@@ -34,7 +35,7 @@ __all__ = ["unit", "LauncherState", "Situation", "HeaveEstimate", "observe_heave
            "EntrySample", "EntryWatch", "watch_entry"]
 
 
-def unit(v) -> np.ndarray:
+def unit(v: ArrayLike) -> np.ndarray:
     """v / |v|."""
     v = np.asarray(v, float)
     return v / np.linalg.norm(v)
@@ -167,7 +168,7 @@ def ground_velocity(launcher: LauncherState, u: float) -> np.ndarray:
     return u * axis + v - (v @ axis) * axis
 
 
-def nose_shift(p: GuidanceParams, launcher: LauncherState, u: float, current) -> np.ndarray:
+def nose_shift(p: GuidanceParams, launcher: LauncherState, u: float, current: ArrayLike) -> np.ndarray:
     """Offset of the nose across the axis when the vehicle holds it [m, NED].
 
     The hull points along its velocity through the water (ground velocity
@@ -216,7 +217,7 @@ def axis_reference(p: GuidanceParams, s: Situation, u_ref: float) -> TrackRefere
     return TrackReference(u_ref, tuple(point), s.launcher.psi, 0.0, 0.0, 0.0, tuple(moving))
 
 
-def axis_offset(pos: np.ndarray, point, axis: np.ndarray) -> float:
+def axis_offset(pos: np.ndarray, point: ArrayLike, axis: np.ndarray) -> float:
     """Distance of the CB at ``pos`` from the line through ``point`` along ``axis`` [m]."""
     rel = pos - np.asarray(point)
     return float(np.linalg.norm(rel - (rel @ axis) * axis))

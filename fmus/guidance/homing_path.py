@@ -46,11 +46,13 @@ How it is made fast and exact
 * **Never an infeasible path.**  If no cubic spline keeps the bounds, the
   Dubins path itself is returned (``fallback``), which does.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import math
-from typing import Annotated, Optional, Union
+from typing import Annotated, Any, Optional, Union
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.state_codec import NOT_STATE, Count, Items, MaybeNan, Shape, Vec3
 
@@ -65,7 +67,7 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 _GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W       # on [0, 1]
 
 
-def unit_vector(psi, gamma=0.0):
+def unit_vector(psi: float, gamma: float = 0.0) -> np.ndarray:
     """Direction of heading psi and climb angle gamma in NED (gamma > 0 climbs, i.e. -Z)."""
     return np.array([math.cos(gamma) * math.cos(psi), math.cos(gamma) * math.sin(psi),
                      -math.sin(gamma)])
@@ -77,7 +79,7 @@ def _unit_vector_derivatives(psi, gamma):
     return np.array([-cg * sp, cg * cp, 0.0]), np.array([-sg * cp, -sg * sp, -cg])
 
 
-def hermite_coefficients(p0, p1, m0, m1):
+def hermite_coefficients(p0: np.ndarray, p1: np.ndarray, m0: np.ndarray, m1: np.ndarray) -> tuple:
     """(a, b, c, d) of eq. 4.1 from r(0) = p0, r(1) = p1, r'(0) = m0, r'(1) = m1."""
     p0, p1, m0, m1 = map(np.asarray, (p0, p1, m0, m1))
     return (2 * (p0 - p1) + m0 + m1, 3 * (p1 - p0) - 2 * m0 - m1, m0, p0)
@@ -89,20 +91,20 @@ def _derivs(coef, tau):
     return 3 * a * tau**2 + 2 * b * tau + c, 6 * a * tau + 2 * b
 
 
-def segment_curvature(coef, tau):
+def segment_curvature(coef: Sequence[np.ndarray], tau: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
     """Curvature |r' x r''| / |r'|^3 and speed |r'| at the parameters tau."""
     d1, d2 = _derivs(coef, tau)
     speed = np.linalg.norm(d1, axis=1)
     return np.linalg.norm(np.cross(d1, d2), axis=1) / np.maximum(speed, 1e-12) ** 3, speed
 
 
-def segment_length(coef):
+def segment_length(coef: Sequence[np.ndarray]) -> float:
     """Arc length by 24-point Gauss-Legendre quadrature of |r'|."""
     d1, _ = _derivs(coef, _GL_X)
     return float(np.linalg.norm(d1, axis=1) @ _GL_W)
 
 
-def dubins_bound(p0, t0, p1, t1, rho):
+def dubins_bound(p0: np.ndarray, t0: np.ndarray, p1: np.ndarray, t1: np.ndarray, rho: float) -> float:
     """Lower bound on the length [m]: the horizontal Dubins length, with the depth change.
 
     A path of horizontal length >= L_D and vertical travel >= |dZ| is at least
@@ -200,7 +202,8 @@ def _check(path, fine):
     return worst
 
 
-def path_with_tangent_lengths(p0, t0, p1, t1, L0, L1, rho=6.0, fine=2001):
+def path_with_tangent_lengths(p0: ArrayLike, t0: ArrayLike, p1: ArrayLike, t1: ArrayLike, L0: float,
+                              L1: float, rho: float = 6.0, fine: int = 2001) -> "CubicPath":
     """A single cubic with given tangent magnitudes (the paper's candidate paths)."""
     path = CubicPath([hermite_coefficients(p0, p1, L0 * np.asarray(t0), L1 * np.asarray(t1))])
     _check(path, fine)
@@ -454,7 +457,8 @@ class _Problem:
 MAX_ARC = math.radians(120.0)
 
 
-def dubins_pieces(word, segs, rho, length, min_piece=0.02):
+def dubins_pieces(word: str, segs: Sequence[float], rho: float, length: float,
+                  min_piece: float = 0.02) -> list:
     """The Dubins path cut into pieces a cubic can match: (kind, s_start, s_end) [m].
 
     Each arc is split into equal parts of at most :data:`MAX_ARC`; pieces
@@ -799,7 +803,8 @@ class HomingPathPlanner:
         self.result = best
 
 
-def plan_homing_path(p0, t0, p1, t1, rho=6.0, warm=None, **settings):
+def plan_homing_path(p0: ArrayLike, t0: ArrayLike, p1: ArrayLike, t1: ArrayLike, rho: float = 6.0,
+                     warm: Optional["CubicPath"] = None, **settings: Any) -> "Path":
     """Minimum-length cubic path from (p0, heading t0) to (p1, heading t1), radius >= rho.
 
     Parameters
@@ -821,6 +826,7 @@ def plan_homing_path(p0, t0, p1, t1, rho=6.0, warm=None, **settings):
     return HomingPathPlanner(p0, t0, p1, t1, PlannerSettings(rho=rho, **settings), warm).run()
 
 
-def feasible_fallback(p0, t0, p1, t1, rho=6.0):
+def feasible_fallback(p0: ArrayLike, t0: ArrayLike, p1: ArrayLike, t1: ArrayLike,
+                      rho: float = 6.0) -> DubinsPath:
     """The Dubins path between the poses, at a constant slope: feasible when no cubic is."""
     return DubinsPath(p0, math.atan2(t0[1], t0[0]), p1, math.atan2(t1[1], t1[0]), rho)

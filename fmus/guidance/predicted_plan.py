@@ -13,7 +13,8 @@ from .homing_path import HomingPathPlanner, Path, PlannerSettings, dubins_bound,
 __all__ = ["smooth_cubic", "PredictedPlan"]
 
 
-def smooth_cubic(plan, p0, t0, p1, t1, settings):
+def smooth_cubic(plan: Path, p0: np.ndarray, t0: np.ndarray, p1: np.ndarray, t1: np.ndarray,
+                 settings: PlannerSettings) -> Path:
     """The cubic from (p0, t0) to (p1, t1) with both tangent magnitudes equal to the chord,
     if it keeps the radius, speed and climb bounds; else ``plan``.
 

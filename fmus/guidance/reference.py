@@ -31,6 +31,6 @@ class TrackReference:
     jerk: tuple = (0.0, 0.0, 0.0)
 
 
-def LineReference(u_ref, Y_ref, Z_ref):
+def LineReference(u_ref: float, Y_ref: float, Z_ref: float) -> TrackReference:
     """Setpoint tracking (mode 0): speed u_ref and the line along +X (north) at Y_ref, Z_ref [m, NED]."""
     return TrackReference(u_ref, (0.0, Y_ref, Z_ref))

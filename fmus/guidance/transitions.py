@@ -7,7 +7,7 @@ The same rows render the documentation (:func:`transition_table_markdown`,
 """
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 __all__ = ["Transition", "run_transitions", "transition_table_markdown", "transition_diagram_mermaid"]
 
@@ -33,7 +33,8 @@ class Transition:
     to: tuple = ()
 
 
-def run_transitions(table: Sequence[Transition], phase, machine, frame) -> Optional[Transition]:
+def run_transitions(table: Sequence[Transition], phase: Any, machine: Any,
+                    frame: Any) -> Optional[Transition]:
     """Run the action of the first row of ``table`` that applies in ``phase`` and whose guard
     holds; at most one per call.  Returns the row taken, or None."""
     for row in table:
@@ -56,7 +57,7 @@ def transition_table_markdown(table: Sequence[Transition]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def transition_diagram_mermaid(table: Sequence[Transition], start=()) -> str:
+def transition_diagram_mermaid(table: Sequence[Transition], start: Sequence = ()) -> str:
     """The rows' phase changes as a Mermaid state diagram (``start``: the phases a run may begin in),
     each arrow labelled with its row's number and guard."""
     lines = ["stateDiagram-v2"]

@@ -51,9 +51,12 @@ parameter of the Launcher FMU so that a user enters the station they have:
   Tab. 2.4/A.3 (``auvdock_fmu_base.vehicle.NOSE_OFFSET``, the controller's
   value too).
 """
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 from typing import Annotated, Optional
+
+import numpy as np
 
 from auvdock_fmu_base.state_codec import Count
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
@@ -106,7 +109,8 @@ class StationGeometry:
         return out
 
 
-def vehicle_nose(pose, velocity, nose_offset):
+def vehicle_nose(pose: Sequence[float], velocity: Sequence[float],
+                 nose_offset: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The nose's position [m, NED] and velocity [m/s, NED], and the hull's x axis in NED.
 
     Parameters

@@ -43,7 +43,7 @@ def _orbital(c, t, X, Y, Z):
     return omega, decay, k * (X * math.cos(c.wave_direction) + Y * math.sin(c.wave_direction)) - omega * t
 
 
-def water_velocity(c, t, X, Y, Z):
+def water_velocity(c: CurrentField, t: float, X: float, Y: float, Z: float) -> np.ndarray:
     """Water velocity at (X, Y, Z) and time t [m/s, NED]."""
     v = np.array([c.current_x, c.current_y, c.current_z])
     if c.wave_amplitude > 0.0:
@@ -54,7 +54,7 @@ def water_velocity(c, t, X, Y, Z):
     return v
 
 
-def water_acceleration(c, t, X, Y, Z):
+def water_acceleration(c: CurrentField, t: float, X: float, Y: float, Z: float) -> np.ndarray:
     """Local rate of the water velocity at (X, Y, Z) and time t, d/dt of ``water_velocity``
     at a fixed point [m/s^2, NED]; zero without a wave."""
     a = np.zeros(3)

@@ -49,14 +49,14 @@ class LauncherMotion:
         return 2.0 * math.pi / self.heave_period
 
 
-def docking_point(m, t):
+def docking_point(m: LauncherMotion, t: float) -> np.ndarray:
     """Position of the docking point at time t [m, NED]."""
     tau = t - m.t0
     return np.array([m.X0 + m.vx * tau, m.Y0 + m.vy * tau,
                      m.Z0 + m.heave_amplitude * math.sin(m.omega * tau + m.heave_phase)])
 
 
-def docking_velocity(m, t):
+def docking_velocity(m: LauncherMotion, t: float) -> np.ndarray:
     """Velocity of the docking point at time t [m/s, NED]."""
     tau = t - m.t0
     return np.array([m.vx, m.vy,

@@ -47,11 +47,13 @@ Default figures and where they come from (all are FMU parameters):
 The station's transponder, light and docking point are taken as one point,
 and the array, camera and DVL as sitting at the vehicle's origin (the CB).
 """
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
-from typing import Annotated
+from typing import Annotated, Optional
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.kinematics import rotation_zyx
 from auvdock_fmu_base.state_codec import Count, MaybeNan, NonNegative
@@ -103,13 +105,13 @@ class RangingSpec:
     acoustic: bool = False        # add the one-way travel time to the latency
 
 
-def draws(seed, sensor, k, n):
+def draws(seed: int, sensor: str, k: int, n: int) -> tuple[np.ndarray, float]:
     """n standard-normal draws of sample k of a sensor (then one uniform draw, for dropouts)."""
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), SENSOR_IDS[sensor], int(k)]))
     return rng.standard_normal(n), float(rng.random())
 
 
-def bias_draws(seed, sensor, n):
+def bias_draws(seed: int, sensor: str, n: int) -> np.ndarray:
     """The sensor's n turn-on bias draws (standard normal), fixed for the run."""
     return draws(seed, sensor, _BIAS_SAMPLE, n)[0]
 
@@ -141,7 +143,8 @@ class SampleClock:
         return k
 
 
-def dvl_sample(nu, eta, current, spec, water_noise, bias, noise):
+def dvl_sample(nu: ArrayLike, eta: ArrayLike, current: ArrayLike, spec: SensorSpec, water_noise: float,
+               bias: np.ndarray, noise: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """DVL bottom track (over ground) and water track (through the water), body axes [m/s].
 
     ``bias`` (3,) is added to both; ``noise`` (6,) are standard-normal draws.
@@ -153,7 +156,8 @@ def dvl_sample(nu, eta, current, spec, water_noise, bias, noise):
             v_water + bias + water_noise * noise[3:6])
 
 
-def ahrs_sample(nu, eta, angle_noise, heading_noise, rate_noise, bias, noise):
+def ahrs_sample(nu: ArrayLike, eta: ArrayLike, angle_noise: float, heading_noise: float, rate_noise: float,
+                bias: np.ndarray, noise: np.ndarray) -> np.ndarray:
     """AHRS roll, pitch, heading [rad] and body rates p, q, r [rad/s]; bias (6,) already scaled."""
     scale = np.array([angle_noise, angle_noise, heading_noise, rate_noise, rate_noise, rate_noise])
     true = np.r_[np.asarray(eta[3:6], float), np.asarray(nu[3:6], float)]
@@ -162,17 +166,18 @@ def ahrs_sample(nu, eta, angle_noise, heading_noise, rate_noise, bias, noise):
     return out
 
 
-def depth_sample(Z, spec, bias, noise):
+def depth_sample(Z: float, spec: SensorSpec, bias: float, noise: float) -> float:
     """Depth [m, NED z]."""
     return float(Z) + bias + spec.noise * noise
 
 
-def lbl_sample(X, Y, spec, noise):
+def lbl_sample(X: float, Y: float, spec: SensorSpec, noise: ArrayLike) -> np.ndarray:
     """An LBL fix of the horizontal position [m, NED]."""
     return np.array([X, Y], float) + spec.noise * np.asarray(noise[0:2])
 
 
-def ranging_sample(rel_body, spec, noise, u):
+def ranging_sample(rel_body: ArrayLike, spec: "RangingSpec", noise: ArrayLike,
+                   u: float) -> Optional[np.ndarray]:
     """A range-and-bearing fix of the station, or None if lost or out of view.
 
     Parameters
@@ -202,7 +207,7 @@ def ranging_sample(rel_body, spec, noise, u):
     return rm * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), -math.sin(el)])
 
 
-def ranging_debiased(fix, spec):
+def ranging_debiased(fix: ArrayLike, spec: "RangingSpec") -> np.ndarray:
     """A ranging fix [m, body] with the mean its bearing noise takes off it put back.
 
     With azimuth and elevation each off by a zero-mean error of spread s, the mean of
@@ -213,7 +218,8 @@ def ranging_debiased(fix, spec):
     return np.asarray(fix, float) * np.array([math.exp(s2), math.exp(s2), math.exp(0.5 * s2)])
 
 
-def attitude_turn_covariance(rel_body, attitude, angle_noise, heading_noise):
+def attitude_turn_covariance(rel_body: ArrayLike, attitude: Sequence[float], angle_noise: float,
+                             heading_noise: float) -> np.ndarray:
     """Covariance [m^2, NED] that the attitude's noise adds to a body fix turned to NED.
 
     The fix is turned by R(phi, theta, psi) of the measured attitude, so each angle's
@@ -236,7 +242,7 @@ def attitude_turn_covariance(rel_body, attitude, angle_noise, heading_noise):
     return J @ np.diag([angle_noise ** 2, angle_noise ** 2, heading_noise ** 2]) @ J.T
 
 
-def ranging_covariance(rel_body, spec):
+def ranging_covariance(rel_body: ArrayLike, spec: "RangingSpec") -> np.ndarray:
     """Covariance of a ranging fix in body axes [m^2], linearised about the point given (the
     filter gives the predicted one: see Navigator._deliver)."""
     x, y, z = (float(c) for c in rel_body)

@@ -12,9 +12,11 @@ With s = S1 x1 + S2 x2 (eq. 3.8) and s = 0, x2 = -S2^-1 S1 x1 and the sliding
 dynamics are x1_dot = A11_bar x1, A11_bar = A11 - A12 S2^-1 S1 (eq. 3.9):
 choosing K = S2^-1 S1 is pole placement for the pair (A11, A12).
 """
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.signal import place_poles
 
 from auvdock_fmu_base.signals import RIGID_BODY_STATES
@@ -52,7 +54,8 @@ RIGID_STATES = RIGID_BODY_STATES
 CONTROL_INPUTS = ("n", "delta_s", "delta_r", "delta_rol")
 
 
-def linearize(f, x0, u0, eps=1e-6):
+def linearize(f: Callable[[np.ndarray, np.ndarray], np.ndarray], x0: np.ndarray, u0: np.ndarray,
+              eps: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """Central-difference Jacobians A = df/dx, B = df/du of x_dot = f(x, u) at (x0, u0)."""
     x0, u0 = np.asarray(x0, float), np.asarray(u0, float)
     f0 = np.asarray(f(x0, u0))
@@ -69,7 +72,7 @@ def linearize(f, x0, u0, eps=1e-6):
     return A, B
 
 
-def mode_model(A_full, B_full, mode):
+def mode_model(A_full: np.ndarray, B_full: np.ndarray, mode: "ModeSpec") -> tuple[np.ndarray, np.ndarray]:
     """The (A, B) block of one mode from the 12-state rigid-body linearisation.
 
     Couplings to the other states are dropped here (the decoupling of Table 3);
@@ -80,7 +83,7 @@ def mode_model(A_full, B_full, mode):
     return A_full[np.ix_(idx, idx)], B_full[np.ix_(idx, [j])]
 
 
-def with_integral(A, B, mode):
+def with_integral(A: np.ndarray, B: np.ndarray, mode: "ModeSpec") -> tuple[np.ndarray, np.ndarray]:
     """Append the integral of the tracked error as a last state: zeta_dot = e_tracked.
 
     A constant model error then leaves no steady offset on the surface:
@@ -93,7 +96,7 @@ def with_integral(A, B, mode):
     return A_aug, np.vstack([B, np.zeros((1, B.shape[1]))])
 
 
-def regular_form(A, B):
+def regular_form(A: np.ndarray, B: np.ndarray) -> tuple:
     """T_r (orthogonal) with T_r B = [0; B2], and the blocks of T_r A T_r^T.
 
     Returns
@@ -127,7 +130,8 @@ class SurfaceDesign:
     B: np.ndarray
 
 
-def sliding_surface(A, B, poles, rate_index=0):
+def sliding_surface(A: ArrayLike, B: ArrayLike, poles: Sequence[float],
+                    rate_index: int = 0) -> "SurfaceDesign":
     """Place the sliding dynamics A11_bar at ``poles``; scale S so its rate entry is 1.
 
     Parameters

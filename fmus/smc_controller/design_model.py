@@ -29,6 +29,7 @@ term and its model-error estimator must take up:
 The servos are first-order lags with rate limits, with the time constants
 identified in the same run.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import math
 
@@ -69,7 +70,7 @@ DOFS = ("u", "v", "w", "p", "q", "r")
 REGRESSOR_COLUMNS = {dof: np.array([_F[k] for k in names]) for dof, names in REGRESSORS.items()}
 
 
-def features(nu_r, phi, theta, act):
+def features(nu_r: Sequence[float], phi: float, theta: float, act: Sequence[float]) -> np.ndarray:
     """All regressors of :data:`FEATURES` at one state, as an array.
 
     Parameters
@@ -232,7 +233,7 @@ class DesignModel:
         return self.trim_straight_level(n, u)
 
 
-def load_design_model():
+def load_design_model() -> "DesignModel":
     """The design model the controller ships with (:mod:`auvdock_smc.design_coefficients`)."""
     from . import design_coefficients as dc
     return DesignModel({d: tuple(dc.THETA[d]) for d in DOFS}, ServoModel(**dc.SERVO), dc.SOURCE)

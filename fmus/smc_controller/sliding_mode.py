@@ -31,6 +31,7 @@ cross-track errors enter s clipped at +-e_max, so a large offset is approached
 at a bounded intercept angle instead of by a long saturated turn.  Once the
 commands leave the limits, s returns to its layer at the rate lam.
 """
+from collections.abc import Sequence
 import copy
 from dataclasses import dataclass
 import math
@@ -44,24 +45,24 @@ from auvdock_fmu_base.vehicle import FIN_POST_X
 from auvdock_guidance.reference import LineReference, TrackReference
 
 from .design import CONTROL_INPUTS, MODES, linearize, mode_model, sliding_surface, with_integral
-from .design_model import load_design_model
+from .design_model import DesignModel, DesignTrim, load_design_model
 from .parameters import DEFAULT_GAINS
 
 __all__ = ["TrackReference", "LineReference", "SlidingModeController", "ModelErrorEstimator", "SmcState",
            "rigid_body_linearization", "boundary_sat", "actuators_from_controls"]
 
-def boundary_sat(x):
+def boundary_sat(x: float) -> float:
     """sat(x) = x for |x| <= 1, sign(x) beyond (the boundary-layer switching function)."""
     return min(max(x, -1.0), 1.0)
 
 
-def actuators_from_controls(c):
+def actuators_from_controls(c: Sequence[float]) -> np.ndarray:
     """[n, delta_s, delta_r, delta_rol] -> plant actuators [n, delta_r, delta_sp, delta_ss]."""
     n, ds, dr, drol = c
     return np.array([n, dr, 0.5 * (ds + drol), 0.5 * (ds - drol)])
 
 
-def rigid_body_linearization(model, trim):
+def rigid_body_linearization(model: DesignModel, trim: DesignTrim) -> tuple[np.ndarray, np.ndarray]:
     """A (12x12), B (12x4) of the design model at a trim, inputs [n, delta_s, delta_r, delta_rol].
 
     The actuators are taken at their commanded positions (the lags are left
