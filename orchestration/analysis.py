@@ -24,20 +24,22 @@ and, for the whole loop, the spectral radius of the linearised closed loop of
 the implemented controller (its integrals and actuator estimate included) with
 the ZOH-discretised 16-state plant, at the plant's trim.
 """
+from collections.abc import Sequence
 import copy
 from dataclasses import replace
 import itertools
+from typing import Optional
 
 import control as ct
 import numpy as np
 
 from auvdock_plant.dynamics import PlantModel, state_derivative
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
-from auvdock_plant.parameters import REMUS100
-from auvdock_plant.trim import trim_at_speed
-from auvdock_smc.design import MODES, RIGID_STATES, mode_model, regular_form, with_integral
-from auvdock_smc.design_model import load_design_model
-from auvdock_smc.parameters import DEFAULT_GAINS
+from auvdock_plant.parameters import REMUS100, RemusParameters
+from auvdock_plant.trim import TrimPoint, trim_at_speed
+from auvdock_smc.design import MODES, RIGID_STATES, SurfaceDesign, mode_model, regular_form, with_integral
+from auvdock_smc.design_model import DesignModel, DesignTrim, load_design_model
+from auvdock_smc.parameters import DEFAULT_GAINS, SmcGains
 from auvdock_smc.sliding_mode import LineReference, SlidingModeController, actuators_from_controls
 
 __all__ = ["linearize_plant", "linearize_design", "mode_mismatch", "mode_closed_loop", "discrete_closed_loop",
@@ -49,7 +51,7 @@ _GROUPS = ("added_mass", "damping", "lift", "thrust")
 _LAG = {"n": "T_prop", "delta_s": "T_fin", "delta_r": "T_fin", "delta_rol": "T_fin"}
 
 
-def linearize_plant(model=None, u0=2.0):
+def linearize_plant(model: Optional[PlantModel] = None, u0: float = 2.0) -> tuple[ct.StateSpace, TrimPoint]:
     """12-state rigid-body linearisation at straight, level trim, via ``control.nlsys``.
 
     Inputs are [n, delta_s, delta_r, delta_rol] (rps, rad), actuators at their
@@ -70,7 +72,8 @@ def linearize_plant(model=None, u0=2.0):
     return _linearize_rigid(updfcn, trim, "remus100"), trim
 
 
-def linearize_design(design=None, u0=2.0):
+def linearize_design(design: Optional[DesignModel] = None,
+                     u0: float = 2.0) -> tuple[ct.StateSpace, DesignTrim]:
     """The same linearisation of the controller's design model, at its own trim.
 
     Returns
@@ -106,7 +109,7 @@ def _layer_gain(mg):
     return mg.lam + mg.r / mg.phi
 
 
-def mode_closed_loop(sys_m, S, k):
+def mode_closed_loop(sys_m: ct.StateSpace, S: np.ndarray, k: float) -> tuple[ct.StateSpace, np.ndarray]:
     """Closed loop of one mode with the boundary-layer (linear) SMC.
 
     u = -(S B)^-1 (S A + k S) x, so that s_dot = -k s; the eigenvalues are those
@@ -117,7 +120,8 @@ def mode_closed_loop(sys_m, S, k):
     return ct.ss(A - B @ K, B, np.eye(A.shape[0]), 0), K
 
 
-def discrete_closed_loop(sys_m, K, h, T_act, delay_steps=1):
+def discrete_closed_loop(sys_m: ct.StateSpace, K: np.ndarray, h: float, T_act: float,
+                         delay_steps: int = 1) -> float:
     """Spectral radius of the mode loop at step h: ZOH plant, actuator lag T_act, input delay.
 
     The Jacobi coupling applies at t_{k+1} the command computed from the state
@@ -137,7 +141,7 @@ def discrete_closed_loop(sys_m, K, h, T_act, delay_steps=1):
     return float(np.abs(np.linalg.eigvals(Acl)).max())
 
 
-def lyapunov_bound(A11_bar, Q1=None):
+def lyapunov_bound(A11_bar: np.ndarray, Q1: Optional[np.ndarray] = None) -> tuple[float, np.ndarray]:
     """Eq. 3.13: ||f_u|| < eta ||x1|| with eta = 1/2 lambda_min(Q1) / lambda_max(P1).
 
     P1 solves P1 A11_bar + A11_bar^T P1 = -Q1 (``control.lyap``).
@@ -165,13 +169,15 @@ def _perturbed_modes(mode, integral, trim, scale, plant=None):
     return out
 
 
-def mode_mismatch(A_design, B_design, A_plant, B_plant):
+def mode_mismatch(A_design: np.ndarray, B_design: np.ndarray, A_plant: np.ndarray,
+                  B_plant: np.ndarray) -> tuple[float, float]:
     """The design model's error in one mode: max |A_p - A_d| / max |A_p|, and the same for B."""
     return (float(np.abs(A_plant - A_design).max() / np.abs(A_plant).max()),
             float(np.abs(B_plant - B_design).max() / np.abs(B_plant).max()))
 
 
-def switching_gain_bound(surface, A, B, perturbed, K, envelope):
+def switching_gain_bound(surface: SurfaceDesign, A: np.ndarray, B: np.ndarray, perturbed: Sequence,
+                         K: np.ndarray, envelope: Sequence[float]) -> float:
     """Eq. 3.12: r >= ||S2|| ||f~_m - f_m|| + ||S1|| ||f~_u - f_u||, over the uncertainty set.
 
     The model error at a state x is (A~ - A) x + (B~ - B) u(x) with the
@@ -192,7 +198,9 @@ def switching_gain_bound(surface, A, B, perturbed, K, envelope):
     return worst
 
 
-def implemented_loop_radius(controller=None, model=None, h=0.1, settle=120.0):
+def implemented_loop_radius(controller: Optional[SlidingModeController] = None,
+                            model: Optional[PlantModel] = None, h: float = 0.1,
+                            settle: float = 120.0) -> float:
     """Spectral radius of the linearised loop of the *implemented* controller and the plant.
 
     The equilibrium is the closed loop's own: the controller and the plant
@@ -265,7 +273,8 @@ _ENVELOPE = {"u": 0.1, "q": 0.2, "theta": 0.2, "Z": 1.0, "r": 0.2, "psi": 0.3, "
              "p": 0.2, "phi": 0.1}
 
 
-def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2, plant=None):
+def sliding_mode_report(gains: SmcGains = DEFAULT_GAINS, h: float = 0.1, uncertainty: float = 0.2,
+                        plant: Optional[RemusParameters] = None) -> dict:
     """Per-mode design and stability report as a JSON-ready dict; ``passed`` sums it up.
 
     ``plant`` is the plant's parameter set the design is checked against (default REMUS100,
@@ -351,7 +360,7 @@ def sliding_mode_report(gains=DEFAULT_GAINS, h=0.1, uncertainty=0.2, plant=None)
     return report
 
 
-def format_report(report):
+def format_report(report: dict) -> str:
     """The report as text, one block per mode."""
     lines = [f"SMC design at u = {report['design_speed_mps']} m/s, step {report['step_s']} s, "
              f"on the design model ({report['design_model']}); checked against the plant, "

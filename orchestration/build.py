@@ -6,28 +6,31 @@ pythonfmu puts first on ``sys.path``; the FMU then needs only the third-party
 packages (numpy, scipy) from the interpreter that loads it.  The binary's
 exit-time double release is patched out (:mod:`auvdock.host_safety`).
 """
+from collections.abc import Sequence
 import importlib
 from pathlib import Path
 import shutil
 import tempfile
+from typing import Any
 import warnings
 
 from pythonfmu import FmuBuilder
 
 from .host_safety import patch_fmu
+from .safe_io import PathLike
 
 __all__ = ["package_dir", "build_fmu"]
 
 _IGNORE = shutil.ignore_patterns("__pycache__", "*.pyc", "*_fmu.py")
 
 
-def package_dir(name):
+def package_dir(name: str) -> Path:
     """Folder of an importable package (works for regular and editable installs)."""
     module = importlib.import_module(name)
     return Path(module.__file__).parent
 
 
-def build_fmu(script, packages, dest, **options):
+def build_fmu(script: PathLike, packages: Sequence[str], dest: PathLike, **options: Any) -> Path:
     """Build one FMU.
 
     Parameters

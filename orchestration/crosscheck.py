@@ -14,6 +14,8 @@ from pathlib import Path
 from fmpy import read_model_description, simulate_fmu
 import numpy as np
 
+from .safe_io import PathLike
+
 __all__ = ["CROSSCHECK_INPUTS", "write_crosscheck", "rerun_crosscheck"]
 
 STOP_TIME, STEP = 30.0, 0.1
@@ -68,7 +70,8 @@ def _simulate(fmu, in_names, in_data, stop_time, step):
     return ["time"] + outputs, np.column_stack([res[n] for n in ["time"] + outputs]).astype(float)
 
 
-def write_crosscheck(fmus, out_dir, stop_time=STOP_TIME, step=STEP):
+def write_crosscheck(fmus: dict, out_dir: PathLike, stop_time: float = STOP_TIME,
+                     step: float = STEP) -> dict:
     """Write ``out_dir/<Model>/<Model>_{in.csv,ref.csv,ref.opt}`` for each FMU in ``fmus``.
 
     Parameters
@@ -98,7 +101,7 @@ def write_crosscheck(fmus, out_dir, stop_time=STOP_TIME, step=STEP):
     return out
 
 
-def rerun_crosscheck(fmu, folder):
+def rerun_crosscheck(fmu: PathLike, folder: PathLike) -> tuple[list, np.ndarray, np.ndarray]:
     """Re-simulate ``folder``'s ``_in.csv`` with its ``_ref.opt``; (names, reference, new result)."""
     folder = Path(folder)
     name = folder.name

@@ -195,7 +195,7 @@ def _run(run):
         sim.free()
 
 
-def main(argv=None):
+def main(argv: Optional[list] = None) -> int:
     """``python -m auvdock.ecos_runner RUN_JSON``: the child process of :func:`simulate_ecos`."""
     ap = argparse.ArgumentParser(prog="auvdock.ecos_runner", description=main.__doc__)
     ap.add_argument("run", help="JSON: ssp, csv, outputs, step_size, start_time, stop_time, "

@@ -20,7 +20,7 @@ import sysconfig
 __all__ = ["python_host_env"]
 
 
-def python_host_env():
+def python_host_env() -> dict:
     """{variable: value} for a non-Python host to load our FMUs with this Python and its packages.
 
     Raises

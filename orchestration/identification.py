@@ -39,15 +39,18 @@ The fit (:func:`fit_design_model`):
   rate limit from the largest logged slew.  The propeller's slew is not
   reached by this programme; its rate limit is the motor's datasheet value.
 """
+from collections.abc import Callable
 from dataclasses import dataclass
 import math
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
 from auvdock_smc.design_model import DOFS, REGRESSOR_COLUMNS, REGRESSORS, DesignModel, ServoModel, features
 
 from .fmu_instance import FmuInstance
+from .safe_io import PathLike
 
 __all__ = ["TrialSettings", "trial_programme", "run_trials", "run_captive_tests", "fit_design_model",
            "prediction_r2", "write_coefficients", "identify"]
@@ -77,7 +80,7 @@ class TrialSettings:
     yaw_damping: float = 0.5        # and per yaw rate [rad per rad/s]
 
 
-def trial_programme(settings):
+def trial_programme(settings: TrialSettings) -> Callable:
     """A function (t, y, rng-state) -> commands [n, delta_r, delta_sp, delta_ss] of the programme.
 
     The random steps are drawn once, from ``settings.seed``, so the programme is
@@ -118,7 +121,8 @@ def trial_programme(settings):
     return commands
 
 
-def run_trials(plant_fmu, settings=TrialSettings(), start_speed=1.8):
+def run_trials(plant_fmu: PathLike, settings: TrialSettings = TrialSettings(),
+               start_speed: float = 1.8) -> dict:
     """Fly the programme with the plant FMU through fmpy; returns {t, x (N x 16), cmd (N x 4)}.
 
     The plant starts at ``settings.depth`` heading north at ``start_speed``
@@ -161,7 +165,7 @@ CAPTIVE_RANGES = dict(u=(0.8, 2.6), v=0.15, w=0.15, p=0.15, q=0.15, r=0.2, phi=0
                       n=(5.0, 20.0), fins=7.5 * _DEG)
 
 
-def run_captive_tests(plant_fmu, samples=3000, seed=1, dt=0.005):
+def run_captive_tests(plant_fmu: PathLike, samples: int = 3000, seed: int = 1, dt: float = 0.005) -> dict:
     """Captive-model tests (a planar-motion mechanism, done on the FMU): from random states,
     the plant's accelerations over one short step with the actuators held.
 
@@ -219,7 +223,7 @@ def _servo_lag(a, cmd, h, slew_max):
     return -h / math.log(ratio)
 
 
-def fit_design_model(data, captive=None):
+def fit_design_model(data: dict, captive: Optional[dict] = None) -> tuple[DesignModel, dict]:
     """The design model fitted to one trial log and, if given, captive tests.
 
     Returns
@@ -252,7 +256,7 @@ def fit_design_model(data, captive=None):
     return DesignModel(theta, servo), report
 
 
-def prediction_r2(model, data):
+def prediction_r2(model: DesignModel, data: dict) -> dict:
     """R^2 per dof of the model's accelerations on a trial log it was not fitted on."""
     nu_dot, _ = _regression(data)
     inner = data["x"][1:-1]
@@ -261,7 +265,8 @@ def prediction_r2(model, data):
             for i, dof in enumerate(DOFS)}
 
 
-def write_coefficients(path, model, report, settings, check=None):
+def write_coefficients(path: PathLike, model: DesignModel, report: dict, settings: TrialSettings,
+                       check: Optional[dict] = None) -> None:
     """Write the coefficients as the Python module the controller FMU ships."""
     lines = ["# design_coefficients.py - written by `auvdock identify`; do not edit by hand",
              '"""The SMC design model\'s coefficients, identified from trials of the plant FMU.',
@@ -291,7 +296,8 @@ def write_coefficients(path, model, report, settings, check=None):
     Path(path).write_text("\n".join(lines))
 
 
-def identify(plant_fmu, out, settings=TrialSettings(), check_seed=2, captive_tests=3000):
+def identify(plant_fmu: PathLike, out: PathLike, settings: TrialSettings = TrialSettings(),
+             check_seed: int = 2, captive_tests: int = 3000) -> dict:
     """Run the programme and the captive tests, fit, check on a held-out programme, and write
     ``out``; returns the report."""
     captive = run_captive_tests(plant_fmu, captive_tests, seed=settings.seed)

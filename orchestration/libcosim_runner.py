@@ -14,9 +14,10 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .exceptions import CosimError, WiringError
-from .master import step_count
+from .master import SimulationSettings, step_count
 from .osp import read_osp_simulators
-from .results import CsvRecorder
+from .results import CsvRecorder, Results
+from .safe_io import PathLike
 from .ssp import read_ssp, split_qualified
 
 __all__ = ["simulate_libcosim"]
@@ -57,7 +58,7 @@ def _system(path, settings):
         sims, False
 
 
-def simulate_libcosim(path, settings):
+def simulate_libcosim(path: PathLike, settings: SimulationSettings) -> Results:
     """Run ``path`` in libcosim with the step, stop time, overrides and CSV of ``settings``.
 
     Parameters

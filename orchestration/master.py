@@ -29,19 +29,20 @@ from pathlib import Path
 import shutil
 import tempfile
 import time as _time
+from typing import Optional
 
 from fmpy import extract
 import numpy as np
 
 from .exceptions import CosimError, WiringError
 from .fmu_instance import FmuInstance
-from .results import CsvRecorder
-from .ssp import split_qualified
+from .results import CsvRecorder, Results
+from .ssp import System, split_qualified
 
 __all__ = ["SimulationSettings", "simulate", "step_count"]
 
 
-def step_count(t0, t_stop, h):
+def step_count(t0: float, t_stop: float, h: float) -> int:
     """Number of fixed steps h from t0 to t_stop; ValueError unless it is a whole number >= 1."""
     n_steps = round((t_stop - t0) / h) if h > 0 else 0
     if n_steps < 1 or not math.isclose(t0 + n_steps * h, t_stop, rel_tol=0,
@@ -158,7 +159,7 @@ def _with_step_times(results, step_times, walls, settings):
     return results
 
 
-def simulate(system, settings=None):
+def simulate(system: System, settings: Optional["SimulationSettings"] = None) -> Results:
     """Co-simulate ``system`` at a fixed step; return the recorded :class:`Results`.
 
     Every output of every component is recorded at t0 and after each step.

@@ -3,13 +3,16 @@
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.signals import Phase
+
+from .results import Results
 
 __all__ = ["fit_circle", "steady_turn", "total_variation", "lane_change_metrics", "docking_metrics"]
 
 
-def fit_circle(x, y):
+def fit_circle(x: ArrayLike, y: ArrayLike) -> tuple[float, float, float, float]:
     """Least-squares circle through points (Kasa fit): returns (xc, yc, radius, rms residual).
 
     Solves x^2 + y^2 = 2 a x + 2 b y + c in the least-squares sense; the radius
@@ -23,7 +26,8 @@ def fit_circle(x, y):
     return float(a), float(b), radius, rms
 
 
-def steady_turn(t, X, Y, u, r, settle=60.0):
+def steady_turn(t: ArrayLike, X: ArrayLike, Y: ArrayLike, u: ArrayLike, r: ArrayLike,
+                settle: float = 60.0) -> dict:
     """Radius and speed of a turn, from the samples after ``settle`` seconds.
 
     Returns
@@ -46,12 +50,13 @@ def steady_turn(t, X, Y, u, r, settle=60.0):
             "samples": int(sel.sum())}
 
 
-def total_variation(x):
+def total_variation(x: ArrayLike) -> float:
     """Sum of |x[k+1] - x[k]|: how much a command moves (chattering shows up here)."""
     return float(np.sum(np.abs(np.diff(np.asarray(x, float)))))
 
 
-def lane_change_metrics(res, refs, plant="plant", ctrl="controller", settle=40.0):
+def lane_change_metrics(res: Results, refs: dict, plant: str = "plant", ctrl: str = "controller",
+                        settle: float = 40.0) -> dict:
     """Tracking figures of a lane change (paper 5.1), from the recorded plant and controller.
 
     Errors are against the controller's references; overshoot is past the
@@ -82,7 +87,8 @@ def lane_change_metrics(res, refs, plant="plant", ctrl="controller", settle=40.0
     return out
 
 
-def docking_metrics(res, ctrl="controller", launcher="launcher", after=10.0):
+def docking_metrics(res: Results, ctrl: str = "controller", launcher: str = "launcher",
+                    after: float = 10.0) -> dict:
     """Docking figures: the station's judgement, the controller's belief beside it, path errors.
 
     Success is the launcher's ``captured`` (ground truth from the plant's

@@ -30,7 +30,8 @@ from auvdock_navigation.parameters import NavigationParams
 __all__ = ["cross_track_floor", "depth_floor"]
 
 
-def cross_track_floor(params=NavigationParams(), speed=2.0, duration=80.0, h=0.1):
+def cross_track_floor(params: NavigationParams = NavigationParams(), speed: float = 2.0,
+                      duration: float = 80.0, h: float = 0.1) -> tuple[np.ndarray, np.ndarray]:
     """1-sigma cross-track position error of the best filter on a straight run, over time.
 
     Parameters
@@ -73,7 +74,7 @@ def cross_track_floor(params=NavigationParams(), speed=2.0, duration=80.0, h=0.1
     return h * np.arange(1, steps + 1), sigma
 
 
-def depth_floor(params=NavigationParams()):
+def depth_floor(params: NavigationParams = NavigationParams()) -> float:
     """1-sigma depth error no filter can beat [m]: the pressure cell's turn-on bias.
 
     Parameters

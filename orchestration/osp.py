@@ -6,12 +6,14 @@ simulators with their initial values, the variable connections, the base step
 and libcosim's ``fixedStep`` algorithm; the FMUs are copied beside it.  OSP
 tools (libcosim's ``from_osp_config_file``, cosim CLI, Kopl) read it.
 """
+from collections.abc import Sequence
 import math
 from pathlib import Path
 import shutil
 import xml.etree.ElementTree as ET
 
-from .ssp import typed_value
+from .safe_io import PathLike
+from .ssp import System, typed_value
 
 __all__ = ["write_osp_config", "read_osp_simulators", "write_osp_model_description"]
 
@@ -23,7 +25,7 @@ def _typed(parent, value):
     ET.SubElement(parent, kind, value=text)
 
 
-def write_osp_config(system, out_dir, fmus, step_size=0.1):
+def write_osp_config(system: System, out_dir: PathLike, fmus: dict, step_size: float = 0.1) -> Path:
     """Write ``out_dir/OspSystemStructure.xml`` and copy the FMUs beside it.
 
     Parameters
@@ -67,7 +69,7 @@ def write_osp_config(system, out_dir, fmus, step_size=0.1):
     return out_dir
 
 
-def read_osp_simulators(config_dir):
+def read_osp_simulators(config_dir: PathLike) -> tuple[float, float, list]:
     """(start time [s], base step [s], [(simulator name, FMU path)] in file order) of an OSP configuration."""
     config_dir = Path(config_dir)
     root = ET.parse(config_dir / "OspSystemStructure.xml").getroot()
@@ -82,7 +84,7 @@ def read_osp_simulators(config_dir):
 MD_NS = "https://open-simulation-platform.com/OspModelDescription/1.0.0"
 
 
-def write_osp_model_description(fmu_path, groups, out_path):
+def write_osp_model_description(fmu_path: PathLike, groups: Sequence[tuple], out_path: PathLike) -> Path:
     """Write an OspModelDescription (OSP-IS variable groups with units) for one FMU.
 
     Parameters

@@ -20,9 +20,12 @@ Procedure (``auvdock analyse --controller pid``):
 """
 from dataclasses import asdict
 import math
+from typing import Optional
 
 import control
 import numpy as np
+
+from auvdock_pid.pid_los import PidGains
 
 __all__ = ["pid_plant_constants", "pid_loop_margins"]
 
@@ -39,7 +42,7 @@ def _linearisation(u_design):
     return model, trim, A, B
 
 
-def pid_plant_constants(u_design=2.0):
+def pid_plant_constants(u_design: float = 2.0) -> dict:
     """The ``PidGains`` fields the procedure's step 2 reads off the design model (dict)."""
     _, trim, A, B = _linearisation(u_design)
     return {"u_design": u_design, "n_per_speed": trim.n / u_design,
@@ -54,7 +57,7 @@ def _controller_tf(kp, kd, ki, b):
     return -(kp + kd * s + ki / s) / b
 
 
-def pid_loop_margins(gains=None):
+def pid_loop_margins(gains: Optional[PidGains] = None) -> dict:
     """Gain and phase margins of each inner loop on the coupled linear design model.
 
     Returns
@@ -133,7 +136,7 @@ def _closed_loop(A, B, index, g):
     return {"slowest_pole": float(np.max(poles.real)), "closed_loop_stable": bool(np.all(poles.real < 0))}
 
 
-def defaults_match_the_procedure(rel=0.02):
+def defaults_match_the_procedure(rel: float = 0.02) -> tuple[bool, dict]:
     """(ok, {field: (default, from the design model)}) for PidGains' model constants."""
     from auvdock_pid.pid_los import PidGains
     d = asdict(PidGains())

@@ -1,13 +1,17 @@
 # planning.py - the homing-path figures and the Dubins comparison (paper Figs. 3, 4 and 13)
 """Planner checks that need no co-simulation: candidate paths, lengths against Dubins."""
+from collections.abc import Sequence
 import json
 import math
 from pathlib import Path
 import time
+from typing import Any
 
 from auvdock_guidance.docking_judgement import docking_possible
 from auvdock_guidance.dubins import dubins_shortest
 from auvdock_guidance.homing_path import path_with_tangent_lengths, plan_homing_path, unit_vector
+
+from .safe_io import PathLike
 
 __all__ = ["BENCH_POSES", "random_poses", "dubins_comparison", "candidate_paths", "planning_report"]
 
@@ -17,7 +21,8 @@ BENCH_POSES = ((60, 0, 0), (40, 20, 0), (30, 30, 90), (50, -20, 90), (20, 10, 18
                (100, 40, -45), (15, 0, 180), (80, -30, 30))
 
 
-def random_poses(n=200, seed=2026, distance=(10.0, 150.0)):
+def random_poses(n: int = 200, seed: int = 2026,
+                 distance: tuple[float, float] = (10.0, 150.0)) -> list:
     """n planar goals (x, y [m], heading [deg]) about a start at the origin heading north:
     distance uniform in ``distance``, bearing and heading uniform (seeded, reproducible)."""
     import numpy as np
@@ -29,7 +34,7 @@ def random_poses(n=200, seed=2026, distance=(10.0, 150.0)):
     return tuple(out)
 
 
-def dubins_comparison(poses=BENCH_POSES, depth=10.0, **settings):
+def dubins_comparison(poses: Sequence = BENCH_POSES, depth: float = 10.0, **settings: Any) -> list:
     """SQP path length, its minimum radius and planning time against the Dubins bound, per pose.
 
     ``settings`` are passed to :func:`plan_homing_path` (fields of ``PlannerSettings``).
@@ -50,7 +55,7 @@ def dubins_comparison(poses=BENCH_POSES, depth=10.0, **settings):
     return rows
 
 
-def candidate_paths():
+def candidate_paths() -> dict:
     """The paper's P1, P2 (tangents too short: shorter but tighter than 6 m) and P3 (SQP)."""
     p0, t0, p1, t1 = [0, 0, 10], [1, 0, 0], [40, 20, 10], [1, 0, 0]
     D = math.hypot(40, 20)
@@ -59,7 +64,7 @@ def candidate_paths():
             "P3": plan_homing_path(p0, t0, p1, t1, RHO, segments=(1,))}
 
 
-def planning_report(out_dir):
+def planning_report(out_dir: PathLike) -> tuple[list, list]:
     """Write Figs. 3, 4, 13 and ``dubins_comparison.json`` into ``out_dir``; return the rows."""
     from .plots import plot_homing_candidates, plot_judgement
     out_dir = Path(out_dir)

@@ -1,8 +1,13 @@
 # plots.py - figures of recorded runs (each function returns the files it wrote)
 """Matplotlib figures, written as PNG without a display."""
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
+
+from .results import Results
+from .safe_io import PathLike
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -10,11 +15,14 @@ import numpy as np  # noqa: E402
 
 from .metrics import fit_circle  # noqa: E402
 
+if TYPE_CHECKING:
+    from .scenarios import CampaignSystem
+
 __all__ = ["plot_turning_circle", "plot_navigation", "plot_envelope_comparison", "plot_lane_change",
            "plot_homing_candidates", "plot_judgement", "plot_docking", "plot_envelope"]
 
 
-def plot_turning_circle(res, out_dir, instance="plant"):
+def plot_turning_circle(res: Results, out_dir: PathLike, instance: str = "plant") -> list:
     """Track (X-Y, NED: north up, east right), speed, roll and pitch of a turning run."""
     out_dir = Path(out_dir)
     g = lambda v: res[f"{instance}.{v}"]  # noqa: E731
@@ -82,7 +90,8 @@ def _stacked(t, series, ylabels, title, path):
 _SLIDING_MODES = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
 
 
-def plot_lane_change(res, out_dir, refs, plant="plant", ctrl="controller"):
+def plot_lane_change(res: Results, out_dir: PathLike, refs: dict, plant: str = "plant",
+                     ctrl: str = "controller") -> list:
     """Paper Figs. 7-10: errors, inputs, and, for a sliding-mode controller (one that records
     its sliding variables ``s_<mode>``), those variables and the mode II state on its plane.
 
@@ -158,7 +167,7 @@ def _plot_sliding_modes(res, out_dir, refs, plant, ctrl):
     return files
 
 
-def plot_homing_candidates(paths, rho, out_dir):
+def plot_homing_candidates(paths: dict, rho: float, out_dir: PathLike) -> list:
     """Paper Figs. 3-4: candidate cubic paths and their radius of curvature against rho."""
     out_dir = Path(out_dir)
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.6))
@@ -187,7 +196,7 @@ def plot_homing_candidates(paths, rho, out_dir):
     return [path]
 
 
-def plot_judgement(cases, rho, out_dir):
+def plot_judgement(cases: Sequence, rho: float, out_dir: PathLike) -> list:
     """Paper Fig. 13: the two rho-circles through P1 and the target, their tangents, the direction."""
     out_dir = Path(out_dir)
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 5))
@@ -217,7 +226,8 @@ def plot_judgement(cases, rho, out_dir):
     return [path]
 
 
-def plot_navigation(res, out_dir, plant="plant", launcher="launcher", nav="navigation"):
+def plot_navigation(res: Results, out_dir: PathLike, plant: str = "plant", launcher: str = "launcher",
+                    nav: str = "navigation") -> Path:
     """The navigation's errors against the truth, with the 3-sigma the filter believes."""
     t = res.time
     P = lambda v: res[f"{plant}.{v}"]  # noqa: E731
@@ -248,7 +258,8 @@ def plot_navigation(res, out_dir, plant="plant", launcher="launcher", nav="navig
     return path
 
 
-def plot_docking(res, out_dir, plant="plant", ctrl="controller", launcher="launcher"):
+def plot_docking(res: Results, out_dir: PathLike, plant: str = "plant", ctrl: str = "controller",
+                 launcher: str = "launcher") -> list:
     """Paper Figs. 11-12: 3-D motion, and tracking/launcher errors in the horizontal and vertical planes."""
     out_dir = Path(out_dir)
     captured = res[f"{launcher}.captured"] > 0.5
@@ -319,7 +330,7 @@ def _pairs(rows, csys):
     return [(x, y) for x, y in csys.heatmaps if all(x in r and y in r for r in rows[:1])]
 
 
-def plot_envelope(rows, path, csys):
+def plot_envelope(rows: Sequence[dict], path: PathLike, csys: "CampaignSystem") -> Path:
     """Campaign heatmaps: the success rate over each pair of inputs in ``csys.heatmaps``."""
     pairs = _pairs(rows, csys)
     fig, axes = plt.subplots(1, max(1, len(pairs)), figsize=(6 * max(1, len(pairs)), 4.8), squeeze=False)
@@ -331,7 +342,7 @@ def plot_envelope(rows, path, csys):
     return path
 
 
-def plot_envelope_comparison(rows_by_name, path, csys):
+def plot_envelope_comparison(rows_by_name: dict, path: PathLike, csys: "CampaignSystem") -> Path:
     """The heatmaps of several campaigns of the same spec, a row each (e.g. SMC against PID)."""
     names = list(rows_by_name)
     pairs = _pairs(rows_by_name[names[0]], csys)

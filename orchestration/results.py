@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .safe_io import PathLike
+
 __all__ = ["Results", "CsvRecorder", "read_csv"]
 
 
@@ -67,7 +69,7 @@ class CsvRecorder:
         return Results(self.names, self.rows)
 
 
-def read_csv(path):
+def read_csv(path: PathLike) -> Results:
     """Read a CSV written by :class:`CsvRecorder` back into :class:`Results`."""
     with open(path, newline="") as f:
         reader = csv.reader(f)

@@ -5,15 +5,18 @@ This is the one module of the orchestration package that knows the vehicle:
 which FMUs exist, how the scenarios are wired and parameterised, and which
 figures and metrics each produces.  The master itself stays generic.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
+from typing import Optional
 
 from fmpy import read_model_description
 import numpy as np
 
 from .build import build_fmu, package_dir
 from .osp import write_osp_config, write_osp_model_description
+from .safe_io import PathLike
 from .ssp import Component, Connection, System, connect_by_name, split_qualified, write_ssp
 
 __all__ = ["FMUS", "SCENARIOS", "CAMPAIGN_SYSTEMS", "build_all", "fmu_connectors"]
@@ -65,7 +68,7 @@ OSP_GROUPS = {
 }
 
 
-def fmu_connectors(fmu_path):
+def fmu_connectors(fmu_path: PathLike) -> dict:
     """SSP connectors (kind, type) for every input, output and parameter of an FMU."""
     md = read_model_description(str(fmu_path))
     return {v.name: (v.causality, v.type) for v in md.modelVariables
@@ -286,7 +289,7 @@ def _docking_figures(res, out_dir, system):
     return plot_docking(res, out_dir)
 
 
-def docking_current(current, scenario="docking"):
+def docking_current(current: float, scenario: str = "docking") -> dict:
     """Parameter overrides of a docking system for another current speed [m/s]."""
     out = {"launcher.drift_vy": current, "launcher.current_east": -current,
            "launcher.current_down": -current}
@@ -366,7 +369,8 @@ for _name in ("lane-change", "docking", "homing-docking", "docking-retry", "dock
 DOCKING_SCENARIOS = tuple(n for n in SCENARIOS if n.startswith(("docking", "homing-docking")))
 
 
-def build_all(out_dir, fmus=None, scenarios=None):
+def build_all(out_dir: PathLike, fmus: Optional[Sequence[str]] = None,
+              scenarios: Optional[Sequence[str]] = None) -> dict:
     """Build the FMUs and the scenario SSP archives into ``out_dir``.
 
     Returns

@@ -18,17 +18,20 @@ the engines we run it in need beyond them:
   command line creates a system only from its fixed-step master, and
   accepts only names of the form ``[A-Za-z][A-Za-z0-9_]*``.
 """
+from collections.abc import Collection
 from dataclasses import dataclass, field
 import numbers
 from pathlib import Path
 import re
 import tempfile
+from typing import Any, Optional
 import xml.etree.ElementTree as ET
 import zipfile
 
 import numpy as np
 
 from .exceptions import SspError, WiringError
+from .safe_io import PathLike
 
 __all__ = ["Component", "Connection", "System", "read_ssp", "write_ssp", "unpack_ssp",
            "connect_by_name", "identifier", "PARAMETER_SET"]
@@ -92,7 +95,8 @@ class System:
         return Path(self.root) / component.source
 
 
-def split_qualified(key, instances, what="parameter override"):
+def split_qualified(key: str, instances: Collection[str],
+                    what: str = "parameter override") -> tuple[str, str]:
     """``"instance.variable"`` -> (instance, variable); an error names the key and the instances.
 
     Parameters
@@ -108,7 +112,7 @@ def split_qualified(key, instances, what="parameter override"):
     return instance, variable
 
 
-def apply_overrides(system, overrides):
+def apply_overrides(system: "System", overrides: dict) -> None:
     """Set {"instance.variable": value} as parameters of the system's components (in place)."""
     names = [c.name for c in system.components]
     for key, value in overrides.items():
@@ -117,7 +121,7 @@ def apply_overrides(system, overrides):
     return system
 
 
-def connect_by_name(source, target):
+def connect_by_name(source: Component, target: Component) -> list:
     """Connections from every output of ``source`` to the input of ``target`` with the same name.
 
     This is the project's wiring convention: an input is fed by the output of
@@ -128,7 +132,7 @@ def connect_by_name(source, target):
             if target.connectors.get(n, ("",))[0] == "input"]
 
 
-def identifier(name):
+def identifier(name: str) -> str:
     """``name`` as an identifier ``[A-Za-z][A-Za-z0-9_]*``: every other character becomes ``_``.
 
     The SSD and its root system are named so (``lane-change`` -> ``lane_change``);
@@ -190,7 +194,7 @@ def _bindings(element, root, where):
     return values
 
 
-def unpack_ssp(path, into=None):
+def unpack_ssp(path: PathLike, into: Optional[PathLike] = None) -> Path:
     """Return the folder holding SystemStructure.ssd: ``path`` itself, or an extracted copy."""
     path = Path(path)
     if path.is_dir():
@@ -205,7 +209,7 @@ def unpack_ssp(path, into=None):
     return into
 
 
-def read_ssp(path):
+def read_ssp(path: PathLike) -> System:
     """Read a system from an .ssp archive, an unpacked folder, or a SystemStructure.ssd.
 
     Raises
@@ -257,7 +261,7 @@ def read_ssp(path):
     return system
 
 
-def typed_value(value):
+def typed_value(value: Any) -> tuple[str, str]:
     """(FMI type name, text) of a Python value; floats as repr, which round-trips exactly."""
     if isinstance(value, (bool, np.bool_)):
         return "Boolean", str(bool(value)).lower()
@@ -282,7 +286,7 @@ def _openmodelica_annotation(parent):
     return ET.SubElement(oms, "oms:SimulationInformation")
 
 
-def write_ssp(system, path, fmus):
+def write_ssp(system: System, path: PathLike, fmus: dict) -> Path:
     """Write ``system`` as an SSP archive holding its FMUs and its parameter values.
 
     Parameters
