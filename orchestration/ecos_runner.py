@@ -27,6 +27,7 @@ children with one.  Runs compare bit for bit when they are made in
 processes with the same variables.
 """
 import argparse
+from collections.abc import Mapping
 import importlib.metadata
 import json
 import math
@@ -37,7 +38,7 @@ import signal
 import subprocess
 import sys
 import tempfile
-from typing import Mapping, Optional, Union
+from typing import Optional, Union
 
 from fmpy import read_model_description
 
@@ -194,7 +195,7 @@ def _run(run):
         sim.free()
 
 
-def main(argv=None):
+def main(argv: Optional[list] = None) -> int:
     """``python -m auvdock.ecos_runner RUN_JSON``: the child process of :func:`simulate_ecos`."""
     ap = argparse.ArgumentParser(prog="auvdock.ecos_runner", description=main.__doc__)
     ap.add_argument("run", help="JSON: ssp, csv, outputs, step_size, start_time, stop_time, "

@@ -14,11 +14,11 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .exceptions import CosimError, WiringError
-from .ssp import split_qualified
-from .master import step_count
+from .master import SimulationSettings, step_count
 from .osp import read_osp_simulators
-from .results import CsvRecorder
-from .ssp import read_ssp
+from .results import CsvRecorder, Results
+from .safe_io import PathLike
+from .ssp import read_ssp, split_qualified
 
 __all__ = ["simulate_libcosim"]
 
@@ -58,7 +58,7 @@ def _system(path, settings):
         sims, False
 
 
-def simulate_libcosim(path, settings):
+def simulate_libcosim(path: PathLike, settings: SimulationSettings) -> Results:
     """Run ``path`` in libcosim with the step, stop time, overrides and CSV of ``settings``.
 
     Parameters
@@ -113,7 +113,7 @@ def simulate_libcosim(path, settings):
             if not execution.step():
                 raise CosimError("libcosim", "step", t0 + k * h, [str(execution.status())])
             row = [t0 + (k + 1) * h]
-            for cname, (index, _, outs) in comps.items():
+            for index, _, outs in comps.values():
                 by_type = {}
                 for kind, read in readers.items():
                     refs = [v.valueReference for v in outs if v.type == kind]

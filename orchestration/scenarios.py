@@ -5,16 +5,18 @@ This is the one module of the orchestration package that knows the vehicle:
 which FMUs exist, how the scenarios are wired and parameterised, and which
 figures and metrics each produces.  The master itself stays generic.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
-
-import numpy as np
+from typing import Optional
 
 from fmpy import read_model_description
+import numpy as np
 
 from .build import build_fmu, package_dir
 from .osp import write_osp_config, write_osp_model_description
+from .safe_io import PathLike
 from .ssp import Component, Connection, System, connect_by_name, split_qualified, write_ssp
 
 __all__ = ["FMUS", "SCENARIOS", "CAMPAIGN_SYSTEMS", "build_all", "fmu_connectors"]
@@ -54,7 +56,8 @@ _STATE_GROUPS = (("LinearVelocity", "body_velocity", ("u", "v", "w")),
                  ("AngularDisplacement", "euler_angles", ("phi", "theta", "psi")))
 _COMMANDS = ("Generic", "actuator_commands", ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"))
 _CURRENT = ("LinearVelocity", "current_ned", ("current_x", "current_y", "current_z"))
-_CURRENT_RATE = ("LinearAcceleration", "current_rate_ned", ("current_dot_x", "current_dot_y", "current_dot_z"))
+_CURRENT_RATE = ("LinearAcceleration", "current_rate_ned",
+                 ("current_dot_x", "current_dot_y", "current_dot_z"))
 _LAUNCHER = (("LinearDisplacement", "docking_point", ("launcher_X", "launcher_Y", "launcher_Z")),
              ("LinearVelocity", "docking_point_velocity", ("launcher_vx", "launcher_vy", "launcher_vz")),
              ("Generic", "docking_axis", ("launcher_psi",)))
@@ -65,7 +68,7 @@ OSP_GROUPS = {
 }
 
 
-def fmu_connectors(fmu_path):
+def fmu_connectors(fmu_path: PathLike) -> dict:
     """SSP connectors (kind, type) for every input, output and parameter of an FMU."""
     md = read_model_description(str(fmu_path))
     return {v.name: (v.causality, v.type) for v in md.modelVariables
@@ -262,8 +265,7 @@ def _navigated(make_system, name):
         nav = Component("navigation", "resources/Navigation.fmu",
                         fmu_connectors(fmu_paths["Navigation"]), params)
         # the navigation's estimate of the water's acceleration lags a swell too far to be
-        # fed forward: on the same 300 envelope.toml draws the SMC captured 65.3 % at the
-        # first attempt with follow_flow, 69.7 % without (issue 10 C, third pass)
+        # fed forward: it costs first attempts (docs/design/navigation-filter.md, told the swell)
         ctrl.parameters["follow_flow"] = False
         wires = [c for c in system.connections
                  if not (c.end_element == "controller" and c.end_connector in NAVIGATED)]
@@ -287,7 +289,7 @@ def _docking_figures(res, out_dir, system):
     return plot_docking(res, out_dir)
 
 
-def docking_current(current, scenario="docking"):
+def docking_current(current: float, scenario: str = "docking") -> dict:
     """Parameter overrides of a docking system for another current speed [m/s]."""
     out = {"launcher.drift_vy": current, "launcher.current_east": -current,
            "launcher.current_down": -current}
@@ -367,7 +369,8 @@ for _name in ("lane-change", "docking", "homing-docking", "docking-retry", "dock
 DOCKING_SCENARIOS = tuple(n for n in SCENARIOS if n.startswith(("docking", "homing-docking")))
 
 
-def build_all(out_dir, fmus=None, scenarios=None):
+def build_all(out_dir: PathLike, fmus: Optional[Sequence[str]] = None,
+              scenarios: Optional[Sequence[str]] = None) -> dict:
     """Build the FMUs and the scenario SSP archives into ``out_dir``.
 
     Returns
@@ -435,7 +438,8 @@ class CampaignSystem:
 
 DOCK_DEPTH = 10.0           # docking-point mean depth in the docking SSPs [m]
 DOCK_DISTANCE = 10.0        # docking start: the launcher this far ahead [m] (paper 5.2)
-WATER_PRIOR = 0.02          # a docking start's swell estimate, 1 sigma per axis [m/s] (see _docking_campaign_config)
+# a docking start's swell estimate, 1 sigma per axis [m/s] (see _docking_campaign_config)
+WATER_PRIOR = 0.02
 
 
 # the inputs _docking_campaign_config reads: None for a number, else the words it takes
@@ -459,8 +463,8 @@ def _docking_campaign_config(s):
     ``navigation = "sensors"`` flies the run on the Navigation FMU (the ``-nav``
     SSPs), its noise seeded by ``navigation_seed``; the default is the truth.
     """
-    from auvdock_plant.dynamics import STATE_NAMES
     from auvdock_fmu_base.kinematics import rotation_zyx
+    from auvdock_plant.dynamics import STATE_NAMES
     from auvdock_plant.trim import trim_at_speed
     rad = lambda k, d=0.0: math.radians(s.get(k, d))  # noqa: E731
     T = s.get("heave_period", 7.0)
@@ -486,8 +490,7 @@ def _docking_campaign_config(s):
         if s.get("wave_amplitude", 0.0) > 0.0:
             # the swell's period and direction from a sea-state report (the support ship's wave
             # buoy), as the heave's period; the water filter then models the orbital velocity
-            # (auvdock_navigation.estimator): 100 envelope.toml draws, 69 -> 89 % at the first
-            # attempt, 88 -> 100 % within 3, median miss 24.2 -> 12.8 cm
+            # instead of lagging it (auvdock_navigation.estimator, docs/design/navigation-filter.md)
             over["navigation.wave_period"] = over["launcher.wave_period"]
             over["navigation.wave_direction"] = over["launcher.wave_direction"] % (2 * math.pi)
     start = s.get("start", "docking")
@@ -525,9 +528,8 @@ def _docking_campaign_config(s):
     elif "navigation.wave_period" in over:
         # told the swell, the navigation estimates the water's rate without the constant-
         # velocity filter's lag, and the SMC takes it forward as on the truth (its -nav SSPs
-        # leave follow_flow off: without a swell the filter's rate is only noise).  On 100
-        # envelope.toml draws (seed 10): median miss 12.8 -> 7.1 cm, 89 and 88 % at the first
-        # attempt (issue 11 C)
+        # leave follow_flow off: without a swell the filter's rate is only noise); it halves
+        # the median miss at the same first-attempt captures (docs/design/navigation-filter.md)
         over["controller.follow_flow"] = True
     if start == "docking" and "navigation.wave_period" in over:
         # a docking start stands for the end of a homing, whose water filter has had minutes to
@@ -548,6 +550,7 @@ def _docking_campaign_config(s):
 
 def _docking_campaign_row(res):
     from auvdock_launcher.capture import PAPER_GRADE_MISS
+
     from .metrics import docking_metrics
     m = docking_metrics(res)
     first = m["first_attempt_captured"]

@@ -10,14 +10,22 @@ covariance the filter reports (consistency).
 from dataclasses import replace
 import math
 
+from conftest import started
 import numpy as np
 import pytest
 
 from auvdock_fmu_base.signals import LAUNCHER, NAVIGATED, RIGID_BODY_STATES, navigated
 from auvdock_navigation.parameters import NavigationParams
-from auvdock_navigation.sensors import (ahrs_sample, attitude_turn_covariance, bias_draws, draws, dvl_sample,
-                                        ranging_covariance, ranging_debiased, ranging_sample)
-from conftest import started
+from auvdock_navigation.sensors import (
+    ahrs_sample,
+    attitude_turn_covariance,
+    bias_draws,
+    draws,
+    dvl_sample,
+    ranging_covariance,
+    ranging_debiased,
+    ranging_sample,
+)
 
 H = 0.1
 N = 4000
@@ -95,13 +103,15 @@ def test_a_debiased_far_fix_is_not_short():
 def test_the_attitude_noise_turns_a_fix_about_each_angle_s_own_axis(rel_body, attitude):
     """A body fix turned to NED by a noisy AHRS attitude: its spread is what the filter takes
     for it.  The heading's 0.3 deg moves a fix dead ahead only sideways; its depth moves by the
-    pitch's 0.1 deg (taken as the largest noise about every axis, it was 3 times too wide)."""
+    pitch's 0.1 deg (the largest noise taken about every axis would be 3 times too wide)."""
     from auvdock_fmu_base.kinematics import rotation_zyx
     rel_body, attitude = np.array(rel_body), np.array(attitude)
     eta = np.r_[0.0, 0.0, 10.0, attitude]
-    turned = np.array([rotation_zyx(*ahrs_sample(np.zeros(6), eta, P.ahrs_angle_noise, P.ahrs_heading_noise,
-                                                 P.ahrs_rate_noise, np.zeros(6), draws(7, "ahrs", k, 6)[0])[0:3])
-                       @ rel_body for k in range(N)])
+    def measured_attitude(k):
+        return ahrs_sample(np.zeros(6), eta, P.ahrs_angle_noise, P.ahrs_heading_noise, P.ahrs_rate_noise,
+                           np.zeros(6), draws(7, "ahrs", k, 6)[0])[0:3]
+
+    turned = np.array([rotation_zyx(*measured_attitude(k)) @ rel_body for k in range(N)])
     cov = attitude_turn_covariance(rel_body, attitude, P.ahrs_angle_noise, P.ahrs_heading_noise)
     # the sample spread's standard error is 1.1 %; the turn is linearised, and its second
     # order, r sigma^2 / 2, is 0.1 mm at 10 m for 0.3 deg
@@ -264,8 +274,8 @@ def test_told_the_swell_the_water_filter_follows_its_orbital_velocity(navigation
     for told in (True, False):
         params = {"wave_period": 8.0, "wave_direction": math.radians(60.0)} if told else {}
         rows = fly(navigation(**params), truth, 600, OUT)
-        e = lambda n: column(rows, navigated(n)) - true[:, NAVIGATED.index(n)]  # noqa: E731
-        rms = lambda names: float(np.sqrt(np.mean(sum(e(n)[late] ** 2 for n in names))))  # noqa: E731
+        e = lambda n, rows=rows: column(rows, navigated(n)) - true[:, NAVIGATED.index(n)]  # noqa: E731
+        rms = lambda names, e=e: float(np.sqrt(np.mean(sum(e(n)[late] ** 2 for n in names))))  # noqa: E731
         errors[told] = (rms(("current_x", "current_y", "current_z")),
                         rms(("current_dot_x", "current_dot_y", "current_dot_z")))
     # told: the water track's 2 cm/s pings at 5 Hz, filtered (measured 1.6 cm/s over the three
@@ -336,8 +346,8 @@ def test_the_swell_prior_believes_the_water_at_the_vehicle_as_well_as_it_knows_i
 def test_the_heave_prior_holds_the_excursion_within_its_spread(navigation, z_mean, expected_error):
     """A docking start at the crest of a 0.45 m heave, with what a homing leaves (the heave known
     within 0.1 m): the mean depth's first estimate is within 3 sigma of the truth, as the
-    station's position is.  It used to take the excursion as 0 whatever it was (0.45 m off,
-    with a prior of 0.1 m).  A mean input left unwired (0: 10 m off) falls back to that."""
+    station's position is (the excursion taken as 0 would be 0.45 m off, with a prior of
+    0.1 m).  A mean input left unwired (0: 10 m off) falls back to that 0."""
     w = 2 * math.pi / 7.0
 
     def truth(t):
@@ -529,7 +539,7 @@ def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
     0.5 degree off (AHRS bias).  A fix turned to NED by the biased heading is off the true
     line of sight by b - b_hat, 5 cm across at that range.  Told the bias exactly, the filter
     must see no innovation: the station relative to the vehicle within 3 mm, and the bias
-    estimate within 0.03 degree (the update once counted b_hat twice: 3.6 cm off).  Starting
+    estimate within 0.03 degree (an update that counts b_hat twice is 3.6 cm off).  Starting
     from b_hat = 0 (prior 0.5 degree), the fixes alone must find b (a wrong sign in the
     column drives b_hat to -b).  Checked on the estimator itself: the
     bias estimate is not an FMU output."""

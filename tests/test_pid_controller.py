@@ -1,12 +1,12 @@
-"""The PID/ILOS baseline autopilot (issue 12): the same interface as the SMC, its gains from the
+"""The PID/ILOS baseline autopilot: the same interface as the SMC, its gains from the
 design model, and the lane change and the docking through the FMUs."""
 import math
 import zipfile
 
-import numpy as np
-import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
+import numpy as np
+import pytest
 
 from auvdock.master import SimulationSettings, simulate
 from auvdock.scenarios import SCENARIOS, docking_current

@@ -1,13 +1,13 @@
 """The SMC design maths (regular form, surfaces) and the python-control analysis."""
+from dataclasses import replace
 import subprocess
 import sys
-from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from auvdock_guidance.reference import LineReference
 from auvdock.analysis import linearize_design, lyapunov_bound, sliding_mode_report
+from auvdock_guidance.reference import LineReference
 from auvdock_smc.design import MODES, mode_model, regular_form, sliding_surface, with_integral
 from auvdock_smc.parameters import DEFAULT_GAINS
 from auvdock_smc.sliding_mode import SlidingModeController
@@ -92,9 +92,8 @@ def test_on_an_axis_approach_the_dive_mode_slides_on_the_approach_gains(ctrl):
 def test_each_approach_gathers_its_own_integral_states():
     """The integral states hold the steady error of the flight they were gathered on.  Near
     its line (inside e_int) a controller 5 cm off in Y and Z integrates; when the host starts
-    another approach they restart from zero, and gather again.  Carried from a homing into
-    its approach in a swell they had wound up: 120 homing starts of envelope.toml at
-    e_int = 0.25 m missed by 3.8 cm (median), 2.9 cm restarted."""
+    another approach they restart from zero, and gather again: carried from a homing into
+    its approach in a swell, they would hold the homing's wound-up error."""
     c = SlidingModeController()
     ref = LineReference(2.0, 0.0, 10.0)
     y = np.r_[2.0, np.zeros(5), 0.0, 0.05, 10.05, 0.0, 0.0, 0.0]
@@ -201,6 +200,7 @@ def test_fin_commands_stay_within_the_stall_of_the_local_flow(ctrl):
     """The rudder bounds are the rudder's local flow angle +- (stall + margin), clipped at
     +-30 deg; the stern planes' likewise from theirs (flow angles at the fin post)."""
     import math as m
+
     from auvdock_fmu_base.vehicle import FIN_POST_X
     g = ctrl.gains
     y = np.r_[2.0, 0.3, -0.1, 0.0, 0.05, -0.3, np.zeros(6)]

@@ -5,8 +5,9 @@ action; :func:`run_transitions` takes the first row whose phase and guard match,
 The same rows render the documentation (:func:`transition_table_markdown`,
 :func:`transition_diagram_mermaid`), so the table in the docs is the table the code runs.
 """
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Optional, Sequence, Tuple
+from typing import Any, Optional
 
 __all__ = ["Transition", "run_transitions", "transition_table_markdown", "transition_diagram_mermaid"]
 
@@ -24,15 +25,16 @@ class Transition:
     to : tuple              the phases the action can lead to (for the diagram; empty: stays)
     """
 
-    phases: Tuple
+    phases: tuple
     when: str
     then: str
     guard: Callable
     action: Optional[Callable] = None
-    to: Tuple = ()
+    to: tuple = ()
 
 
-def run_transitions(table: Sequence[Transition], phase, machine, frame) -> Optional[Transition]:
+def run_transitions(table: Sequence[Transition], phase: Any, machine: Any,
+                    frame: Any) -> Optional[Transition]:
     """Run the action of the first row of ``table`` that applies in ``phase`` and whose guard
     holds; at most one per call.  Returns the row taken, or None."""
     for row in table:
@@ -55,7 +57,7 @@ def transition_table_markdown(table: Sequence[Transition]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def transition_diagram_mermaid(table: Sequence[Transition], start=()) -> str:
+def transition_diagram_mermaid(table: Sequence[Transition], start: Sequence = ()) -> str:
     """The rows' phase changes as a Mermaid state diagram (``start``: the phases a run may begin in),
     each arrow labelled with its row's number and guard."""
     lines = ["stateDiagram-v2"]

@@ -31,10 +31,11 @@ cross-track errors enter s clipped at +-e_max, so a large offset is approached
 at a bounded intercept angle instead of by a long saturated turn.  Once the
 commands leave the limits, s returns to its layer at the rate lam.
 """
+from collections.abc import Sequence
 import copy
 from dataclasses import dataclass
 import math
-from typing import Annotated, Dict, Optional, Tuple
+from typing import Annotated, Optional
 
 import numpy as np
 
@@ -43,26 +44,25 @@ from auvdock_fmu_base.state_codec import Count, Keys, Shape
 from auvdock_fmu_base.vehicle import FIN_POST_X
 from auvdock_guidance.reference import LineReference, TrackReference
 
-from .design import (CONTROL_INPUTS, MODES, linearize, mode_model,
-                     sliding_surface, with_integral)
-from .design_model import load_design_model
+from .design import CONTROL_INPUTS, MODES, linearize, mode_model, sliding_surface, with_integral
+from .design_model import DesignModel, DesignTrim, load_design_model
 from .parameters import DEFAULT_GAINS
 
 __all__ = ["TrackReference", "LineReference", "SlidingModeController", "ModelErrorEstimator", "SmcState",
            "rigid_body_linearization", "boundary_sat", "actuators_from_controls"]
 
-def boundary_sat(x):
+def boundary_sat(x: float) -> float:
     """sat(x) = x for |x| <= 1, sign(x) beyond (the boundary-layer switching function)."""
     return min(max(x, -1.0), 1.0)
 
 
-def actuators_from_controls(c):
+def actuators_from_controls(c: Sequence[float]) -> np.ndarray:
     """[n, delta_s, delta_r, delta_rol] -> plant actuators [n, delta_r, delta_sp, delta_ss]."""
     n, ds, dr, drol = c
     return np.array([n, dr, 0.5 * (ds + drol), 0.5 * (ds - drol)])
 
 
-def rigid_body_linearization(model, trim):
+def rigid_body_linearization(model: DesignModel, trim: DesignTrim) -> tuple[np.ndarray, np.ndarray]:
     """A (12x12), B (12x4) of the design model at a trim, inputs [n, delta_s, delta_r, delta_rol].
 
     The actuators are taken at their commanded positions (the lags are left
@@ -134,8 +134,8 @@ class SmcState:
 
     actuators: Annotated[np.ndarray, Shape((4,))]
     applied: Annotated[np.ndarray, Shape((4,))]
-    integrals: Annotated[Dict[str, float], Keys(tuple(m.name for m in MODES))]
-    flow_turn: Optional[Tuple[float, float]]
+    integrals: Annotated[dict[str, float], Keys(tuple(m.name for m in MODES))]
+    flow_turn: Optional[tuple[float, float]]
     model_error: Optional[Annotated[np.ndarray, Shape((18,), finite=False)]]
     after_go_around: bool
     axis_approach: bool
@@ -253,7 +253,8 @@ class SlidingModeController:
         if s.model_error is not None:
             ctrl.model_error = ModelErrorEstimator(self.model_error.tau, self.model_error.bound)
             ctrl.model_error.state = s.model_error
-        ctrl.after_go_around, ctrl.axis_approach, ctrl.approach = s.after_go_around, s.axis_approach, s.approach
+        ctrl.after_go_around, ctrl.axis_approach = s.after_go_around, s.axis_approach
+        ctrl.approach = s.approach
         ctrl._integrals_approach = s.integrals_approach
         return ctrl
 
@@ -293,8 +294,10 @@ class SlidingModeController:
         spsi, cpsi = math.sin(psi), math.cos(psi)
         emax = self.gains.e_max
         # NED velocity J(eta) nu, exact
-        X_dot = cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v + (spsi * sphi + cpsi * cphi * sth) * w
-        Y_dot = spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v + (-cpsi * sphi + sth * spsi * cphi) * w
+        X_dot = (cpsi * cth * u + (-spsi * cphi + cpsi * sth * sphi) * v
+                 + (spsi * sphi + cpsi * cphi * sth) * w)
+        Y_dot = (spsi * cth * u + (cpsi * cphi + sphi * sth * spsi) * v
+                 + (-cpsi * sphi + sth * spsi * cphi) * w)
         Z_dot = -sth * u + cth * sphi * v + cth * cphi * w
         U_h = max(math.hypot(X_dot, Y_dot), 0.3)
         U = max(math.sqrt(X_dot**2 + Y_dot**2 + Z_dot**2), 0.3)
@@ -337,7 +340,7 @@ class SlidingModeController:
         # difference over the step) in their derivatives.  The course and climb
         # errors keep r_d and q_d.  Without this the wave's turning entered the
         # sliding dynamics unmatched, below their 0.35-0.45 rad/s poles: a
-        # 6-9 s swell left 10-20 cm of path error (issue 10 C).
+        # 6-9 s swell left 10-20 cm of path error.
         r_ref, q_ref = r_d, q_d
         if current_rate is not None:
             c_dot = np.asarray(current_rate, float)
@@ -411,9 +414,9 @@ class SlidingModeController:
         y = np.asarray(y, dtype=float)
         c = np.r_[np.asarray(current, dtype=float), np.asarray(current_rate, dtype=float)]
         if self.approach != self._integrals_approach:
-            # carried from a homing into the approach in a swell, they had wound up to the
-            # homing's error: 120 homing starts of campaigns/envelope.toml at e_int = 0.25 m
-            # missed by 3.8 cm (median), 2.9 cm restarted (2.6 cm with no integral states)
+            # carried from a homing into the approach in a swell, they would hold the homing's
+            # error, wound up, and cost centimetres at the cage (docs/design/tuning-rationale.md,
+            # docking speed and integral action)
             self.integrals = dict.fromkeys(self.integrals, 0.0)
             self._integrals_approach = self.approach
         g, model = self.gains, self.model
