@@ -548,7 +548,9 @@ def _cmd_identify(args):
     import math
     import tempfile
     import time
+
     from auvdock_fmu_base.vehicle_file import VehicleFileError
+
     from .identification import IdentificationError, TrialSettings, format_vehicle, identify
     from .scenarios import build_all
     parameters = {}

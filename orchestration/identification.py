@@ -79,16 +79,30 @@ import hashlib
 import math
 from pathlib import Path
 import tempfile
-from typing import Dict, Optional, Tuple
+from typing import Optional
 
+from fmpy import extract, read_model_description
 import numpy as np
 
 from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
-from auvdock_fmu_base.vehicle_file import (FEATURES, ActuatorLimits, DofFit, fin_limit, Limit, Programme, Recovery, RollAuthority,
-                                           Servo, SourceFmu, SpeedPoint, SpeedTable, Turn, VehicleFile,
-                                           write_vehicle_file)
+from auvdock_fmu_base.vehicle_file import (
+    FEATURES,
+    ActuatorLimits,
+    DofFit,
+    Limit,
+    Programme,
+    Recovery,
+    RollAuthority,
+    Servo,
+    SourceFmu,
+    SpeedPoint,
+    SpeedTable,
+    Turn,
+    VehicleFile,
+    fin_limit,
+    write_vehicle_file,
+)
 from auvdock_smc.design_model import DOFS, REGRESSOR_COLUMNS, REGRESSORS, DesignModel, ServoModel, features
-from fmpy import extract, read_model_description
 
 from .exceptions import CosimError
 from .fmu_instance import FmuInstance
@@ -139,14 +153,14 @@ class Plant:
     """A plant FMU checked for the interface, and the start values it is flown with."""
 
     fmu: Path
-    parameters: Dict[str, float]
+    parameters: dict[str, float]
     model_name: str
     guid: str
     actuator_outputs: bool        # it outputs the actual n, delta_r, delta_sp, delta_ss
-    command_max: Dict[str, float]  # the largest value each command input may be sent
-    initial: Tuple[str, ...]      # the <state>_0 parameters it has
+    command_max: dict[str, float]  # the largest value each command input may be sent
+    initial: tuple[str, ...]      # the <state>_0 parameters it has
     # without actuator outputs: the flagged limits [n, fin, fin, fin] of an ideal servo
-    ideal_limits: Optional[Tuple[float, ...]] = None
+    ideal_limits: Optional[tuple[float, ...]] = None
     # one extracted copy for every instance of the run: pythonfmu's binary does not survive
     # being loaded again from another folder once an instance was freed
     extracted: object = field(default=None, repr=False, compare=False)
@@ -413,7 +427,7 @@ class TrialSettings:
     same manoeuvres on any vehicle, within what that vehicle can do.
     """
 
-    leg_fractions: Tuple[float, ...] = (0.7, 0.4, 1.0, 0.55, 0.85)   # of n_max
+    leg_fractions: tuple[float, ...] = (0.7, 0.4, 1.0, 0.55, 0.85)   # of n_max
     leg_duration: float = 60.0      # [s]
     step: float = 0.05              # sampling and communication step [s]
     seed: int = 1
@@ -441,13 +455,13 @@ class TrialSettings:
     # the envelope trials
     bench_hold: float = 30.0        # longest hold of each side of a limit trial [s]
     bench_step: float = 0.02        # [s]
-    speed_fractions: Tuple[float, ...] = (0.4, 0.55, 0.7, 0.85, 1.0)   # of n_max, as the legs
+    speed_fractions: tuple[float, ...] = (0.4, 0.55, 0.7, 0.85, 1.0)   # of n_max, as the legs
     speed_hold: float = 60.0        # longest hold of each speed-table level [s]
     cruise_fraction: float = 0.7    # turns, sweep and differential trial at this n / n_max
     linear_tolerance: float = 0.1   # a fin is linear while its effectiveness is within 10 %
     differential_duration: float = 40.0   # [s]
     recovery_hold: float = 8.0      # each level of the recovery trials, and its return [s]
-    excitations: Tuple[float, ...] = (1.0, 0.5, 0.25, 0.125, 0.0625)   # the programme's, in turn
+    excitations: tuple[float, ...] = (1.0, 0.5, 0.25, 0.125, 0.0625)   # the programme's, in turn
     pitch_max: float = 0.35         # the trials autopilot's largest pitch reference [rad]
     roll_t_threshold: float = 5.0   # |t| of the differential effectiveness for roll authority
     turn_max_duration: float = 150.0      # [s]
@@ -457,17 +471,17 @@ class TrialSettings:
 class Envelope(ActuatorLimits):
     """What the envelope trials found (:func:`identify_envelope`)."""
 
-    limits: Dict[str, Limit]
+    limits: dict[str, Limit]
     servo: Servo
     speed_table: SpeedTable
     fin_linear: float               # the fins' linear range [rad]
     turning: Optional[Turn]
     roll_authority: Optional[RollAuthority]
     recovery: Optional[Recovery] = None
-    logs: Dict[str, TrialLog] = field(default_factory=dict, repr=False, compare=False)
+    logs: dict[str, TrialLog] = field(default_factory=dict, repr=False, compare=False)
     # the state at the end of each speed-table level, n -> 16 states: where trials at that
     # speed start from, near the hull's own trim
-    trims: Dict[float, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
+    trims: dict[float, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def n_min(self):

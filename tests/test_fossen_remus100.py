@@ -10,10 +10,10 @@ import json
 import math
 from pathlib import Path
 
+from conftest import started
 import numpy as np
 import pytest
 
-from conftest import started
 from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
 
 REFERENCE = json.loads((Path(__file__).parent / "vehicles" / "fossen_remus100_reference.json").read_text())

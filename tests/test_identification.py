@@ -7,10 +7,15 @@ stern plane and a 25 rps propeller (start values ``fin_max``, ``split_stern_plan
 import math
 
 import pytest
-
 from vehicles import VEHICLES
-from auvdock.identification import (PlantInterfaceError, TrialDiverged, TrialSettings, check_plant,
-                                    identify_envelope)
+
+from auvdock.identification import (
+    PlantInterfaceError,
+    TrialDiverged,
+    TrialSettings,
+    check_plant,
+    identify_envelope,
+)
 from auvdock_fmu_base.vehicle_file import ACTUATORS
 
 

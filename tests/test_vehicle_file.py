@@ -6,9 +6,16 @@ import math
 
 import pytest
 
-from auvdock_fmu_base.vehicle_file import (REGRESSORS, VERSION, VehicleFile, VehicleFileError,
-                                           read_vehicle_file, vehicle_from_json, vehicle_to_json,
-                                           write_vehicle_file)
+from auvdock_fmu_base.vehicle_file import (
+    REGRESSORS,
+    VERSION,
+    VehicleFile,
+    VehicleFileError,
+    read_vehicle_file,
+    vehicle_from_json,
+    vehicle_to_json,
+    write_vehicle_file,
+)
 from auvdock_smc.design_model import SHIPPED_VEHICLE, load_design_model
 
 

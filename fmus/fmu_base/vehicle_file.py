@@ -34,7 +34,7 @@ import json
 import math
 from pathlib import Path
 import typing
-from typing import Dict, Optional, Tuple
+from typing import Optional
 
 __all__ = ["FORMAT", "VERSION", "DOFS", "FEATURES", "REGRESSORS", "ACTUATORS", "VehicleFileError",
            "SourceFmu", "Programme", "DofFit", "Limit", "Servo", "RollAuthority", "SpeedPoint", "SpeedTable",
@@ -110,7 +110,7 @@ class SourceFmu:
     model_name: str           # modelDescription modelName
     guid: str                 # modelDescription guid
     sha256: str               # of the .fmu file
-    parameters: Dict[str, float]   # start values given to it for the trials (name -> value)
+    parameters: dict[str, float]   # start values given to it for the trials (name -> value)
 
 
 @dataclass(frozen=True)
@@ -119,7 +119,7 @@ class Programme:
 
     seed: int
     held_out_seed: int
-    legs: Tuple[float, ...] = field(metadata=_range(0.0, 1e3, "rps"))     # propeller speed of each leg
+    legs: tuple[float, ...] = field(metadata=_range(0.0, 1e3, "rps"))     # propeller speed of each leg
     leg_duration: float = field(metadata=_range(1.0, 3600.0, "s"))
     step: float = field(metadata=_range(1e-4, 1.0, "s"))
     fin_amplitude: float = field(metadata=_range(0.0, _PI / 2, "rad"))   # largest fin command flown
@@ -190,7 +190,7 @@ class SpeedPoint:
 class SpeedTable:
     """Steady speeds over the propeller's range, and how they were flown."""
 
-    points: Tuple[SpeedPoint, ...]
+    points: tuple[SpeedPoint, ...]
     how: str = ""
 
 
@@ -243,9 +243,9 @@ class VehicleFile(ActuatorLimits):
 
     source: SourceFmu
     identification: Programme
-    coefficients: Dict[str, Dict[str, float]]
-    fit: Dict[str, DofFit]
-    limits: Dict[str, Limit]
+    coefficients: dict[str, dict[str, float]]
+    fit: dict[str, DofFit]
+    limits: dict[str, Limit]
     servo: Servo
     roll_authority: RollAuthority
     speed_table: SpeedTable

@@ -7,14 +7,13 @@ vehicle, as the retargeting is meant to meet it.
 """
 import math
 
+from fossen_remus100.model import INPUT_NAMES, STATE_NAMES, FossenRemusModel, clip_actuators, state_derivative
 import numpy as np
 from pythonfmu import DefaultExperiment, Fmi2Causality
 
 from auvdock_fmu_base.checked_slave import CheckedSlave, StepRejected
 from auvdock_fmu_base.integration import rk4_step
 from auvdock_fmu_base.signals import SIGNAL_UNITS
-from fossen_remus100.model import (INPUT_NAMES, STATE_NAMES, FossenRemusModel, clip_actuators,
-                                   state_derivative)
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 _UNITS = {**SIGNAL_UNITS, "n": "1/s", "delta_r": "rad", "delta_sp": "rad", "delta_ss": "rad",
