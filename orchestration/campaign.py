@@ -257,8 +257,12 @@ def run_task(task: dict) -> dict:
     start = time.perf_counter()
     sample = draw(task["inputs"], task["seed"], task["index"])
     row = {"index": task["index"], "seed": task["seed"], **sample}
+    flying = None
     try:
         worker = _worker_systems(task["scratch"])
+        # the run a worker is on, in its scratch folder: what a dead worker was doing
+        flying = worker["folder"] / f"run-{task['index']}"
+        flying.touch()
         with redirected_tempdir(worker["folder"] / "tmp"):
             csys = CAMPAIGN_SYSTEMS[task["system"]]
             cfg = csys.configure(sample)
@@ -282,6 +286,9 @@ def run_task(task: dict) -> dict:
                     row["figures"] = [str(p) for p in csys.figures(res, task["figures_dir"])]
     except Exception as exc:  # noqa: BLE001 - one run's failure must not end the campaign
         row["error"] = f"{type(exc).__name__}: {exc}"
+    finally:
+        if flying is not None:
+            flying.unlink(missing_ok=True)
     row.setdefault("error", "")
     row["wall_time_s"] = time.perf_counter() - start
     return row

@@ -161,17 +161,17 @@ def test_sigint_cancels_the_pending_runs_within_2_s_and_says_the_campaign_is_inc
 
 def test_a_worker_killed_twice_on_one_run_makes_an_error_row_and_the_campaign_goes_on(
         spec_path, build, reference, tmp_path):
-    """One worker: its run is killed as soon as it has started (its folder under the scratch
-    appears), retried once on the restarted worker, killed again, and recorded as an error;
-    the other runs are flown as in the reference."""
+    """One worker: run 0 is killed as soon as it has started (its marker appears in the
+    worker's scratch folder), retried once on the restarted worker, killed again, and
+    recorded as an error; the other runs are flown as in the reference."""
     out = tmp_path / "c"
     proc = start(spec_path, out, build, "--workers", "1", "--runs", "3")
     killed = []
     deadline = time.monotonic() + 300
     while len(killed) < 2:
         assert time.monotonic() < deadline and proc.poll() is None
-        for folder in (out / SCRATCH).glob("worker-*"):
-            pid = int(folder.name.split("-")[1])
+        for marker in (out / SCRATCH).glob("worker-*/run-0"):
+            pid = int(marker.parent.name.split("-")[1])
             if pid not in killed:
                 os.kill(pid, signal.SIGKILL)
                 killed.append(pid)
