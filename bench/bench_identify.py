@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
 from vehicles import VEHICLES, build_vehicle_fmus  # noqa: E402
 
 from auvdock.identification import run_identification  # noqa: E402
-from auvdock_fmu_base.vehicle_file import DOFS, vehicle_to_json  # noqa: E402
+from auvdock_fmu_base.vehicle_file import vehicle_to_json  # noqa: E402
 
 
 def measure(name, fmu, parameters):
@@ -38,15 +38,18 @@ def report(name, seconds, vehicle):
     deg = 180.0 / math.pi
     fit = "  ".join(f"{d} {f.r2_fitted:.4f}/{f.r2_held_out:.4f}{'' if f.actuated else '*'}"
                     for d, f in vehicle.fit.items())
-    fins = [min(-vehicle.limits[a].lower, vehicle.limits[a].upper) for a in ("delta_r", "delta_sp", "delta_ss")]
+    fins = [min(-vehicle.limits[a].lower, vehicle.limits[a].upper)
+            for a in ("delta_r", "delta_sp", "delta_ss")]
     print(f"{name}: {seconds:.1f} s; {VEHICLES[name].description}")
-    print(f"  R^2 fitted/held out ({'*' if not vehicle.roll_authority.present else ''}not actuated): {fit}")
+    star = "*" if not vehicle.roll_authority.present else ""
+    print(f"  R^2 fitted/held out ({star}not actuated): {fit}")
     print(f"  fins {min(fins) * deg:.4f} deg (truth {truth.fin_max * deg:g}), propeller "
           f"{vehicle.limits['n'].upper:.4f} rps (truth {truth.n_max:.4g}); roll authority "
           f"{vehicle.roll_authority.present} (truth {truth.roll_authority}); lags "
           f"{vehicle.servo.T_fin:.4f} s / {vehicle.servo.T_prop:.4f} s")
     t = vehicle.turning
-    print(f"  turning radius {t.radius:.2f} m at {abs(t.rudder) * deg:.1f} deg, {t.n:.3g} rps, {t.u:.2f} m/s; "
+    print(f"  turning radius {t.radius:.2f} m at {abs(t.rudder) * deg:.1f} deg, {t.n:.3g} rps, "
+          f"{t.u:.2f} m/s; "
           f"programme at {vehicle.identification.excitation:g} excitation")
     print("  speed " + ", ".join(f"{p.n:.3g}:{p.u:.3f}" for p in vehicle.speed_table.points) + " (rps:m/s)")
 
@@ -61,15 +64,18 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         t = time.perf_counter()
         fmus = build_vehicle_fmus(tmp, names)
-        print(f"built {len({str(f) for f, _ in fmus.values()})} plant FMUs in {time.perf_counter() - t:.1f} s")
+        kinds = len({str(f) for f, _ in fmus.values()})
+        print(f"built {kinds} plant FMUs in {time.perf_counter() - t:.1f} s")
         for name in names:
             seconds, vehicle = measure(name, *fmus[name])
             report(name, seconds, vehicle)
             results[name] = {"wall_time_s": seconds, "vehicle": vehicle_to_json(vehicle)}
     total = sum(r["wall_time_s"] for r in results.values())
+    worst_r2 = min(f["r2_held_out"] for r in results.values() for f in r["vehicle"]["fit"].values()
+                   if f["actuated"])
     print(f"total {total:.1f} s for {len(results)} identifications, one after the other; "
           f"worst {max(r['wall_time_s'] for r in results.values()):.1f} s; held-out R^2 of the actuated "
-          f"DOFs at least {min(results[n]['vehicle']['fit'][d]['r2_held_out'] for n in results for d in DOFS if results[n]['vehicle']['fit'][d]['actuated']):.4f}")
+          f"DOFs at least {worst_r2:.4f}")
     if args.out:
         Path(args.out).write_text(json.dumps(results, indent=1))
         print(f"wrote {args.out}")

@@ -568,7 +568,8 @@ def _cmd_identify(args):
     t0 = time.perf_counter()
     try:
         with tempfile.TemporaryDirectory(prefix="auvdock_ident_") as tmp:
-            plant = Path(args.plant) if args.plant else build_all(tmp, fmus=["AuvPlant"], scenarios=[])["AuvPlant"]
+            plant = (Path(args.plant) if args.plant
+                     else build_all(tmp, fmus=["AuvPlant"], scenarios=[])["AuvPlant"])
             vehicle = identify(plant, args.out, parameters=parameters, settings=TrialSettings(seed=args.seed),
                                fin_max=None if args.fin_max is None else math.radians(args.fin_max),
                                n_max=args.n_max,
@@ -747,8 +748,8 @@ def _parser():
                                    "(default: build AuvPlant)")
     i.add_argument("--set", metavar="plant.VAR=VALUE", type=_assignment, action="append", default=[],
                    help="a start value the plant is flown with, e.g. plant.coefficient_set=1")
-    i.add_argument("--seed", type=_not_negative_int, default=1, help="seed of the trial programme (default 1; "
-                                                       "the held-out one is seed 2)")
+    i.add_argument("--seed", type=_not_negative_int, default=1,
+                   help="seed of the trial programme (default 1; the held-out one is seed 2)")
     i.add_argument("--fin-max", type=_positive, metavar="DEG",
                    help="the fins' limit [deg], where the FMU's outputs do not show it (replaces "
                         "the identified one)")

@@ -74,15 +74,17 @@ box, a speed collapse or a pitch past 60 deg stops the identification with
 :class:`TrialDiverged`, naming the trial and the time; a plant FMU without a
 variable this needs is refused with :class:`PlantInterfaceError` naming it.
 """
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 import hashlib
 import math
 from pathlib import Path
 import tempfile
-from typing import Optional
+from typing import Any, Optional
 
 from fmpy import extract, read_model_description
 import numpy as np
+from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
 from auvdock_fmu_base.vehicle_file import (
@@ -106,10 +108,12 @@ from auvdock_smc.design_model import DOFS, REGRESSOR_COLUMNS, REGRESSORS, Design
 
 from .exceptions import CosimError
 from .fmu_instance import FmuInstance
+from .safe_io import PathLike
 
 __all__ = ["IdentificationError", "PlantInterfaceError", "TrialDiverged", "Plant", "check_plant",
            "TrialSettings", "Envelope", "TrialLog", "identify_envelope", "trial_programme", "run_trials",
-           "run_captive_tests", "fit_design_model", "servo_model", "prediction_r2", "IdentificationRun", "run_identification",
+           "run_captive_tests", "fit_design_model", "servo_model", "prediction_r2", "IdentificationRun",
+           "run_identification",
            "identify", "format_vehicle"]
 
 STATES = RIGID_BODY_STATES + ACTUATOR_STATES
@@ -124,6 +128,10 @@ _FAR = {"fin": 1.4, "n": 100.0}
 # an identified limit is known to rounding (an extrapolation of the approach to it): start
 # values at "the limit" are set this much inside it, where the FMU cannot refuse them
 _INSIDE = 1.0 - 1e-6
+# a trial's commands: (t, logged state) -> [n, delta_r, delta_sp, delta_ss]; its early end:
+# (t, the logged states so far) -> done
+Commands = Callable[[float, np.ndarray], Sequence[float]]
+Until = Callable[[float, list], bool]
 
 
 class IdentificationError(ValueError):
@@ -170,7 +178,8 @@ class Plant:
         return self.extracted.name
 
 
-def check_plant(fmu, parameters=None, fin_max=None, n_max=None):
+def check_plant(fmu: PathLike, parameters: Optional[dict[str, float]] = None, fin_max: Optional[float] = None,
+                n_max: Optional[float] = None) -> "Plant":
     """The plant FMU's interface, checked: the commands (inputs), the rigid-body states
     (outputs) and their start values (parameters) are needed, the actual actuator positions
     (outputs, with their start values) are used if present; without them the flags
@@ -259,7 +268,8 @@ def _watch_problem(watch, t, y):
     if watch.max_depth is not None and y[_Z] > watch.max_depth:
         return f"depth Z = {y[_Z]:.2f} m, below the {watch.max_depth:g} m bottom of the trial's box"
     if watch.max_pitch is not None and abs(y[_THETA]) > watch.max_pitch:
-        return f"pitch theta = {math.degrees(y[_THETA]):.1f} deg, past +-{math.degrees(watch.max_pitch):.0f} deg"
+        return (f"pitch theta = {math.degrees(y[_THETA]):.1f} deg, past "
+                f"+-{math.degrees(watch.max_pitch):.0f} deg")
     if watch.min_speed is not None and t >= watch.settle and y[_U] < watch.min_speed:
         return f"surge u = {y[_U]:.3f} m/s: the speed collapsed (below {watch.min_speed:g} m/s)"
     return None
@@ -295,7 +305,8 @@ def _getter(inst, plant):
     return lambda t: np.r_[get(t), np.full(len(ACTUATOR_STATES), np.nan)]
 
 
-def fly(plant, name, commands, duration, step, start, watch=Watch(), until=None):
+def fly(plant: Plant, name: str, commands: Commands, duration: float, step: float, start: ArrayLike,
+        watch: "Watch" = Watch(), until: Optional[Until] = None) -> "TrialLog":
     """Fly one trial from a reset: ``commands(t, y) -> [n, d_r, d_sp, d_ss]`` each step.
 
     Parameters
@@ -359,7 +370,8 @@ def _log(name, ts, xs, cs, step):
     return TrialLog(name, np.array(ts), np.array(xs), np.array(cs), step)
 
 
-def bench(plant, name, commands, duration, step, hull, until=None, segment=0.5):
+def bench(plant: Plant, name: str, commands: Commands, duration: float, step: float, hull: ArrayLike,
+          until: Optional[Until] = None, segment: float = 0.5) -> TrialLog:
     """The servos on a bench: ``commands(t, y)`` with the hull held in straight flight.
 
     Every ``segment`` seconds the FMU is reset to the hull state ``hull`` with its actuators
@@ -394,7 +406,8 @@ def bench(plant, name, commands, duration, step, hull, until=None, segment=0.5):
                 local = (k % per + 1) * step
                 act = np.asarray(get(local), float)[12:16]
         except CosimError as exc:
-            raise TrialDiverged(name, t, "the FMU failed: " + (" | ".join(exc.messages) or str(exc))) from None
+            raise TrialDiverged(name, t, "the FMU failed: "
+                                + (" | ".join(exc.messages) or str(exc))) from None
     finally:
         inst.close()
     return TrialLog(name, np.array(ts), np.array(xs), np.array(cs), step)
@@ -750,13 +763,14 @@ def _fin_sweep(plant, settings, fin_lim, n_cruise, u_cruise):
                       communicationStepSize=dt)
             y1 = get(dt)
             col = _IDX["r"] if plane == "rudder" else _IDX["q"]
-            acc[plane].append(((y1[col] - y0[col]) / dt, y0[_IDX["delta_r"] if plane == "rudder" else _IDX["delta_sp"]]))
+            fin = _IDX["delta_r"] if plane == "rudder" else _IDX["delta_sp"]
+            acc[plane].append(((y1[col] - y0[col]) / dt, y0[fin]))
     except CosimError as exc:
         raise TrialDiverged("fin-sweep", exc.time, "the FMU failed: " + " | ".join(exc.messages)) from None
     finally:
         inst.close()
     ranges = []
-    for plane, rows in acc.items():
+    for rows in acc.values():
         a0 = rows[0][0]
         eff = [(a - a0) / d for a, d in rows[1:]]
         # the largest deflection up to which every smaller one stayed linear (the first,
@@ -837,7 +851,7 @@ def _recovery(plant, settings, kind, full, fin_lin, n_cruise, start, roll_author
         recovered = []
         per = int(round(2.0 * hold / settings.step))
 
-        def check(t, xs, recovered=recovered, tol=tol, levels=levels):
+        def check(t, xs, recovered=recovered, tol=tol, levels=levels, per=per):
             k = int(round(t / settings.step))
             if k > 0 and k % per == 0:                   # the end of a level's return
                 y = xs[-1]
@@ -868,7 +882,8 @@ def _recovery(plant, settings, kind, full, fin_lin, n_cruise, start, roll_author
         if good:
             return max(good), "; ".join(texts), logs
     raise TrialDiverged(logs[-1].name, float(logs[-1].t[-1]),
-                        f"not recovered even from {abs(levels[0]):.3g}: the trials autopilot cannot fly this hull")
+                        f"not recovered even from {abs(levels[0]):.3g}: the trials autopilot cannot fly "
+                        f"this hull")
 
 
 _ROLL_TERMS = ("p", "u p", "p|p|", "cos theta sin phi", "u r", "u v", "u2 d_r", "n|n|", "u2 d_rol")
@@ -911,7 +926,8 @@ def _differential(plant, settings, fin_lim, fin_lin, n_cruise, start):
     t_stat = float(coef[k] / se) if se > 0.0 else math.inf
     present = abs(t_stat) > settings.roll_t_threshold
     return RollAuthority(present=present, effectiveness=float(coef[k]), t_statistic=min(t_stat, 1e12),
-                         threshold=settings.roll_t_threshold, differential=split, min_differential=float(min_split),
+                         threshold=settings.roll_t_threshold, differential=split,
+                         min_differential=float(min_split),
                          how=f"trial 'differential': p_dot on {', '.join(_ROLL_TERMS)} and a constant, "
                              f"{len(y)} samples; the halves split by up to {split:.3g} rad"), log
 
@@ -925,7 +941,8 @@ def _limit_or_flag(found, text, flag, flag_name, side):
     return found, "identified", text
 
 
-def identify_envelope(plant, settings=TrialSettings(), fin_max=None, n_max=None):
+def identify_envelope(plant: Plant, settings: TrialSettings = TrialSettings(),
+                      fin_max: Optional[float] = None, n_max: Optional[float] = None) -> Envelope:
     """The envelope trials (module docstring, 1): limits, servos, speeds, fin linearity, turns,
     roll authority.
 
@@ -959,7 +976,6 @@ def identify_envelope(plant, settings=TrialSettings(), fin_max=None, n_max=None)
                              how=how_up if how_up == how_lo else f"upper {how_up}; lower {how_lo}")
     fin_lim = fin_limit(limits)
     n_lim = limits["n"].upper
-    lims4 = (n_lim, fin_lim, fin_lim, fin_lim)
 
     # servos: lags from the steps within the limits, away from the largest slew the limit
     # trials showed (a rate limit, if there is one); then whether that slew was a cap
@@ -980,7 +996,8 @@ def identify_envelope(plant, settings=TrialSettings(), fin_max=None, n_max=None)
         fin_slew, fin_capped = max(_rate_limit(fin_log, _IDX[a], _IDX[a] - 12, max(T_fin, 1e-6),
                                                limits[a].lower, limits[a].upper)
                                    for a in ACTUATOR_STATES[1:])
-        prop_slew, prop_capped = _rate_limit(prop_log, _IDX["n"], 0, max(T_prop, 1e-6), limits["n"].lower, n_lim)
+        prop_slew, prop_capped = _rate_limit(prop_log, _IDX["n"], 0, max(T_prop, 1e-6), limits["n"].lower,
+                                             n_lim)
         # a rate limit not reached is none the servo model needs: the lag's own largest slew
         fin_rate = fin_slew if fin_capped else 2.0 * fin_lim / max(T_fin, 1e-3)
         prop_rate = prop_slew if prop_capped else 2.0 * n_lim / max(T_prop, 1e-3)
@@ -1007,7 +1024,8 @@ def identify_envelope(plant, settings=TrialSettings(), fin_max=None, n_max=None)
     logs[dlog.name] = dlog
     turns = []
     for side, rudder in (("port", fin_lim), ("starboard", -fin_lim)):
-        turn, log = _turn(plant, settings, fin_lim, rudder, n_cruise, env.trim_state(n_cruise), roll.present, side)
+        turn, log = _turn(plant, settings, fin_lim, rudder, n_cruise, env.trim_state(n_cruise), roll.present,
+                          side)
         turns.append(turn)
         logs[log.name] = log
     turning = max(turns, key=lambda tr: tr.radius)
@@ -1037,7 +1055,8 @@ def _leg_speeds(settings, envelope):
             for f in settings.leg_fractions]
 
 
-def trial_programme(settings, envelope, seed=None, excitation=1.0):
+def trial_programme(settings: TrialSettings, envelope: Envelope, seed: Optional[int] = None,
+                    excitation: float = 1.0) -> Commands:
     """A function (t, y) -> commands [n, delta_r, delta_sp, delta_ss] of the programme, scaled
     to ``envelope`` (module docstring, 2), its excitations (zig-zag, depth steps, fin and
     propeller steps) scaled by ``excitation``.
@@ -1074,7 +1093,8 @@ def trial_programme(settings, envelope, seed=None, excitation=1.0):
     return commands
 
 
-def run_trials(plant, envelope, settings=TrialSettings(), seed=None, excitation=1.0):
+def run_trials(plant: Plant, envelope: Envelope, settings: TrialSettings = TrialSettings(),
+               seed: Optional[int] = None, excitation: float = 1.0) -> TrialLog:
     """Fly the programme of ``seed`` (default ``settings.seed``); returns its TrialLog.
 
     The plant starts at ``settings.depth`` heading north in the speed table's state nearest
@@ -1088,7 +1108,7 @@ def run_trials(plant, envelope, settings=TrialSettings(), seed=None, excitation=
                envelope.trim_state(n0), _flight_watch(settings))
 
 
-def captive_ranges(log, envelope, settings=TrialSettings()):
+def captive_ranges(log: TrialLog, envelope: Envelope, settings: TrialSettings = TrialSettings()) -> dict:
     """Half-widths of the captive tests' states (and the surge and propeller ranges): what the
     programme flew, ``captive_spread`` times the 99.5th percentile of each; the fins within
     half their linear range (beyond it the lift the model leaves out starts)."""
@@ -1104,7 +1124,8 @@ def captive_ranges(log, envelope, settings=TrialSettings()):
                 n=(float(n.min()), float(n.max())), fins=0.5 * envelope.fin_linear)
 
 
-def run_captive_tests(plant, ranges, samples=3000, seed=1, dt=0.005):
+def run_captive_tests(plant: Plant, ranges: dict, samples: int = 3000, seed: int = 1,
+                      dt: float = 0.005) -> dict[str, np.ndarray]:
     """Captive-model tests (a planar-motion mechanism, done on the FMU): from random states,
     the plant's accelerations over one short step with the actuators held.
 
@@ -1138,7 +1159,8 @@ def run_captive_tests(plant, ranges, samples=3000, seed=1, dt=0.005):
             xs.append(x0)
             accs.append((get(dt)[0:6] - x0[0:6]) / dt)
     except CosimError as exc:
-        raise TrialDiverged("captive tests", exc.time, "the FMU failed: " + " | ".join(exc.messages)) from None
+        raise TrialDiverged("captive tests", exc.time,
+                            "the FMU failed: " + " | ".join(exc.messages)) from None
     finally:
         inst.close()
     return {"x": np.array(xs), "nu_dot": np.array(accs)}
@@ -1156,7 +1178,8 @@ def _accelerations(log):
     return nu_dot, _feature_matrix(x[1:-1])
 
 
-def fit_design_model(log, servo, captive=None):
+def fit_design_model(log: TrialLog, servo: ServoModel,
+                     captive: Optional[dict[str, np.ndarray]] = None) -> tuple[DesignModel, dict]:
     """The design model fitted to one programme log and, if given, captive tests, with the
     servos ``servo`` (a ServoModel: the envelope's, :func:`servo_model`).
 
@@ -1182,14 +1205,14 @@ def fit_design_model(log, servo, captive=None):
     return DesignModel(theta, servo), report
 
 
-def servo_model(envelope):
+def servo_model(envelope: Envelope) -> ServoModel:
     """The design model's servos of an envelope: its lags, rate limits and position limits."""
     s = envelope.servo
     return ServoModel(T_prop=s.T_prop, T_fin=s.T_fin, prop_rate_max=s.prop_rate_max,
                       fin_rate_max=s.fin_rate_max, n_max=envelope.n_max, fin_max=envelope.fin_max)
 
 
-def prediction_r2(model, log):
+def prediction_r2(model: DesignModel, log: TrialLog) -> dict[str, float]:
     """R^2 per dof of the model's accelerations on a trial log it was not fitted on."""
     nu_dot, _ = _accelerations(log)
     inner = log.x[1:-1]
@@ -1233,8 +1256,10 @@ class IdentificationRun:
     vehicle: VehicleFile
 
 
-def run_identification(plant_fmu, *, parameters=None, settings=TrialSettings(), fin_max=None, n_max=None,
-                       progress=None):
+def run_identification(plant_fmu: PathLike, *, parameters: Optional[dict[str, float]] = None,
+                       settings: TrialSettings = TrialSettings(), fin_max: Optional[float] = None,
+                       n_max: Optional[float] = None,
+                       progress: Optional[Callable[[str], None]] = None) -> "IdentificationRun":
     """Identify a plant FMU (module docstring): returns the :class:`IdentificationRun`.
 
     Parameters
@@ -1263,7 +1288,8 @@ def run_identification(plant_fmu, *, parameters=None, settings=TrialSettings(), 
     actuated = {"u": True, "v": True, "w": True, "p": env.roll_authority.present, "q": True, "r": True}
     vehicle = VehicleFile(
         source=SourceFmu(file=plant.fmu.name, model_name=plant.model_name, guid=plant.guid,
-                         sha256=_sha256(plant.fmu), parameters={k: float(v) for k, v in plant.parameters.items()}),
+                         sha256=_sha256(plant.fmu),
+                         parameters={k: float(v) for k, v in plant.parameters.items()}),
         identification=Programme(seed=settings.seed, held_out_seed=settings.held_out_seed,
                                  legs=tuple(_leg_speeds(settings, env)),
                                  leg_duration=settings.leg_duration, step=settings.step,
@@ -1278,7 +1304,7 @@ def run_identification(plant_fmu, *, parameters=None, settings=TrialSettings(), 
     return IdentificationRun(plant, env, trials, held_log, captive, model, vehicle)
 
 
-def identify(plant_fmu, out=None, **options):
+def identify(plant_fmu: PathLike, out: Optional[PathLike] = None, **options: Any) -> VehicleFile:
     """Identify a plant FMU (:func:`run_identification`, same options) and write its vehicle
     file to ``out`` (if given; only once the whole run has succeeded).  Returns the VehicleFile."""
     vehicle = run_identification(plant_fmu, **options).vehicle
@@ -1287,7 +1313,7 @@ def identify(plant_fmu, out=None, **options):
     return vehicle
 
 
-def format_vehicle(vehicle):
+def format_vehicle(vehicle: VehicleFile) -> str:
     """A few lines on what a vehicle file says: the fit, the envelope, the speeds and the turn."""
     deg = 180.0 / math.pi
     lines = [f"{vehicle.source.file} ({vehicle.source.model_name}), "
@@ -1309,7 +1335,8 @@ def format_vehicle(vehicle):
     lines.append(f"  turning radius {t.radius:.2f} m at {t.rudder * deg:+.1f} deg rudder, {t.n:.4g} rps "
                  f"({t.u:.2f} m/s)")
     r = vehicle.recovery
-    lines.append(f"  recovered from: yaw rate {'any tried' if r.yaw_rate is None else f'{r.yaw_rate:.3g} rad/s'}, "
+    yaw = "any tried" if r.yaw_rate is None else f"{r.yaw_rate:.3g} rad/s"
+    lines.append(f"  recovered from: yaw rate {yaw}, "
                  f"pitch {'any tried' if r.pitch is None else f'{r.pitch * deg:.3g} deg'}; programme at "
                  f"{vehicle.identification.excitation:g} excitation")
     return "\n".join(lines)

@@ -32,14 +32,15 @@ Units are SI: m, s, rad, and rps for the propeller; body frame.  The fields:
 from dataclasses import MISSING, dataclass, field, fields, is_dataclass
 import json
 import math
+import os
 from pathlib import Path
 import typing
-from typing import Optional
+from typing import Any, Optional, Union
 
 __all__ = ["FORMAT", "VERSION", "DOFS", "FEATURES", "REGRESSORS", "ACTUATORS", "VehicleFileError",
            "SourceFmu", "Programme", "DofFit", "Limit", "Servo", "RollAuthority", "SpeedPoint", "SpeedTable",
-           "Turn", "Recovery",
-           "VehicleFile", "ActuatorLimits", "fin_limit", "read_vehicle_file", "write_vehicle_file", "vehicle_from_json", "vehicle_to_json"]
+           "Turn", "Recovery", "VehicleFile", "ActuatorLimits", "fin_limit", "read_vehicle_file",
+           "write_vehicle_file", "vehicle_from_json", "vehicle_to_json"]
 
 FORMAT = "auvdock-vehicle"
 VERSION = 1
@@ -218,7 +219,7 @@ class Recovery:
     how: str = ""
 
 
-def fin_limit(limits):
+def fin_limit(limits: dict[str, "Limit"]) -> float:
     """The deflection every fin of ``limits`` (actuator -> Limit) reaches both ways [rad]."""
     return min(min(-limits[a].lower, limits[a].upper) for a in ACTUATORS[1:])
 
@@ -227,12 +228,12 @@ class ActuatorLimits:
     """``fin_max`` and ``n_max`` of a class with a ``limits`` table (actuator -> Limit)."""
 
     @property
-    def fin_max(self):
+    def fin_max(self) -> float:
         """The smallest fin limit, either side [rad]: every fin can reach +-fin_max."""
         return fin_limit(self.limits)
 
     @property
-    def n_max(self):
+    def n_max(self) -> float:
         """The propeller's forward limit [rps]."""
         return self.limits["n"].upper
 
@@ -258,7 +259,7 @@ class VehicleFile(ActuatorLimits):
     def __post_init__(self):
         _check_semantics(self)
 
-    def theta(self, dof):
+    def theta(self, dof: str) -> tuple[float, ...]:
         """The coefficients of ``dof`` in the order of ``REGRESSORS[dof]``."""
         return tuple(self.coefficients[dof][name] for name in REGRESSORS[dof])
 
@@ -382,7 +383,7 @@ def _write(value):
     return value
 
 
-def vehicle_from_json(data):
+def vehicle_from_json(data: Any) -> VehicleFile:
     """A :class:`VehicleFile` from decoded JSON, every field checked (raises VehicleFileError)."""
     if not isinstance(data, dict):
         raise _problem("(file)", "a JSON object", data)
@@ -394,12 +395,12 @@ def vehicle_from_json(data):
     return _read(VehicleFile, data, "")
 
 
-def vehicle_to_json(vehicle):
+def vehicle_to_json(vehicle: VehicleFile) -> dict:
     """The JSON object (dicts, lists, numbers) of a :class:`VehicleFile`."""
     return _write(vehicle)
 
 
-def read_vehicle_file(path):
+def read_vehicle_file(path: Union[str, os.PathLike]) -> VehicleFile:
     """Read and check a vehicle file; raises VehicleFileError naming the field it refuses."""
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -412,7 +413,7 @@ def read_vehicle_file(path):
     return vehicle_from_json(data)
 
 
-def write_vehicle_file(path, vehicle):
+def write_vehicle_file(path: Union[str, os.PathLike], vehicle: VehicleFile) -> Path:
     """Write ``vehicle`` as JSON (atomically: a failed write leaves an existing file as it was)."""
     path = Path(path)
     text = json.dumps(vehicle_to_json(vehicle), indent=1, allow_nan=False) + "\n"

@@ -31,19 +31,29 @@ term and its model-error estimator must take up:
 The servos are first-order lags with rate limits, with the time constants
 identified in the same run.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import math
+import os
 from pathlib import Path
+from typing import Optional, Union
 
 import numpy as np
 from scipy.optimize import brentq, least_squares
 
 from auvdock_fmu_base.integration import integrate_fixed
 from auvdock_fmu_base.kinematics import rotation_zyx_rows
-from auvdock_fmu_base.vehicle_file import DOFS, FEATURES, REGRESSORS, VehicleFileError, read_vehicle_file
+from auvdock_fmu_base.vehicle_file import (
+    DOFS,
+    FEATURES,
+    REGRESSORS,
+    VehicleFile,
+    VehicleFileError,
+    read_vehicle_file,
+)
 
-__all__ = ["FEATURES", "REGRESSORS", "REGRESSOR_COLUMNS", "DOFS", "ServoModel", "DesignModel", "DesignTrim", "features",
-           "SHIPPED_VEHICLE", "design_model_from_vehicle", "load_design_model"]
+__all__ = ["FEATURES", "REGRESSORS", "REGRESSOR_COLUMNS", "DOFS", "ServoModel", "DesignModel", "DesignTrim",
+           "features", "SHIPPED_VEHICLE", "design_model_from_vehicle", "load_design_model"]
 
 # the vehicle file the controller ships: AuvPlant's, identified through its FMU
 SHIPPED_VEHICLE = Path(__file__).with_name("vehicle.json")
@@ -52,7 +62,7 @@ _F = {name: k for k, name in enumerate(FEATURES)}
 REGRESSOR_COLUMNS = {dof: np.array([_F[k] for k in names]) for dof, names in REGRESSORS.items()}
 
 
-def features(nu_r, phi, theta, act):
+def features(nu_r: Sequence[float], phi: float, theta: float, act: Sequence[float]) -> np.ndarray:
     """All regressors of :data:`FEATURES` at one state, as an array.
 
     Parameters
@@ -216,7 +226,7 @@ class DesignModel:
         return self.trim_straight_level(n, u)
 
 
-def design_model_from_vehicle(vehicle):
+def design_model_from_vehicle(vehicle: VehicleFile) -> "DesignModel":
     """The design model of a :class:`~auvdock_fmu_base.vehicle_file.VehicleFile`: its
     coefficients, its servos, and its fin and propeller limits."""
     s = vehicle.servo
@@ -240,7 +250,7 @@ def _read_shipped():
 _SHIPPED, _SHIPPED_ERROR = _read_shipped()
 
 
-def load_design_model(path=None):
+def load_design_model(path: Optional[Union[str, os.PathLike]] = None) -> DesignModel:
     """The design model of the vehicle file at ``path`` (default :data:`SHIPPED_VEHICLE`, as read
     when this module was imported).
 

@@ -7,8 +7,10 @@ identification procedure but the shipped AuvPlant.
 """
 from dataclasses import dataclass, field
 import math
+import os
 from pathlib import Path
 import sys
+from typing import Optional, Union
 
 __all__ = ["Truth", "TestVehicle", "VEHICLES", "build_vehicle_fmus"]
 
@@ -44,7 +46,8 @@ VEHICLES = {
                                        "Prestero's unadjusted Tables 4.2/4.3"),
     "dsto": TestVehicle("AuvPlant", {"coefficient_set": 2}, _PAPER, "Hall and Anstee's DSTO-TR-2576 file"),
     "limited": TestVehicle("AuvPlant", {"fin_max": 15.0 * _DEG, "n_max": 25.0, "split_stern_plane": False},
-                           Truth(fin_max=15.0 * _DEG, n_max=25.0, roll_authority=False, T_fin=0.1, T_prop=1.0),
+                           Truth(fin_max=15.0 * _DEG, n_max=25.0, roll_authority=False, T_fin=0.1,
+                                 T_prop=1.0),
                            "the shipped hull with fins at +-15 deg, one stern plane, a 25 rps propeller"),
     "fossen-remus100": TestVehicle("FossenRemus100", {},
                                    Truth(fin_max=15.0 * _DEG, n_max=1525.0 / 60.0, roll_authority=False,
@@ -53,7 +56,7 @@ VEHICLES = {
 }
 
 
-def build_fossen_remus100(out_dir):
+def build_fossen_remus100(out_dir: Union[str, os.PathLike]) -> Path:
     """The FossenRemus100 fixture FMU, built by the product's own build."""
     from auvdock.build import build_fmu
     if str(HERE) not in sys.path:        # the fixture's package, importable by its own name
@@ -62,7 +65,8 @@ def build_fossen_remus100(out_dir):
                      ["fossen_remus100", "auvdock_fmu_base"], out_dir)
 
 
-def build_vehicle_fmus(out_dir, names=None):
+def build_vehicle_fmus(out_dir: Union[str, os.PathLike],
+                       names: Optional[list[str]] = None) -> dict[str, tuple[Path, dict]]:
     """Build the FMUs of ``names`` (default all of :data:`VEHICLES`): name -> (fmu path, parameters)."""
     from auvdock.scenarios import build_all
     names = list(VEHICLES) if names is None else names

@@ -14,6 +14,7 @@ difference between them bounds the original's own integration error.  The
 original's units and signs are kept here (rpm; rudder positive nose to
 starboard); the test maps them to AuvPlant's.
 """
+from collections.abc import Callable
 import json
 import math
 
@@ -30,12 +31,14 @@ TURN_DURATION, TURN_FIT = 90.0, 40.0                         # [s]: the circle i
 MANOEUVRE_TIMES = (2.0, 5.0, 10.0, 15.0, 20.0)
 
 
-def manoeuvre(t):
+def manoeuvre(t: float) -> tuple[float, float, float]:
     """Rudder 10 deg then -5 deg at 10 s; stern plane -5 deg then 3 deg at 6 s; 1200 rpm then 900 at 12 s."""
-    return ((10.0 if t < 10.0 else -5.0) * D2R, (-5.0 if t < 6.0 else 3.0) * D2R, 1200.0 if t < 12.0 else 900.0)
+    rudder = (10.0 if t < 10.0 else -5.0) * D2R
+    stern = (-5.0 if t < 6.0 else 3.0) * D2R
+    return rudder, stern, 1200.0 if t < 12.0 else 900.0
 
 
-def run(command, duration, h, u0, rpm0):
+def run(command: Callable[[float], tuple], duration: float, h: float, u0: float, rpm0: float) -> np.ndarray:
     """Rows [t, eta (6), nu (6), u_actual (3)] of the original's loop from straight flight at u0."""
     vehicle = remus100()
     eta, nu, actual = np.zeros(6), np.array([u0, 0, 0, 0, 0, 0], float), np.array([0.0, 0.0, rpm0])
@@ -48,14 +51,15 @@ def run(command, duration, h, u0, rpm0):
     return np.array(rows)
 
 
-def circle_radius(x, y):
+def circle_radius(x: np.ndarray, y: np.ndarray) -> float:
     """Least-squares circle through the points (x, y): (x - a)^2 + (y - b)^2 = R^2."""
     A = np.c_[2 * x, 2 * y, np.ones_like(x)]
     c, *_ = np.linalg.lstsq(A, x ** 2 + y ** 2, rcond=None)
     return math.sqrt(c[2] + c[0] ** 2 + c[1] ** 2)
 
 
-def numbers(h):
+def numbers(h: float) -> dict:
+    """The steady speeds, turns and the manoeuvre's states of the original at sample time h."""
     speed = {f"{rpm:g}": float(run(lambda t, rpm=rpm: (0.0, 0.0, rpm), SPEED_DURATION, h, 1.5, rpm)[-1, 7])
              for rpm in SPEED_RPM}
     turns = []

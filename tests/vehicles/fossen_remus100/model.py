@@ -37,6 +37,7 @@ What differs from the original, and why:
   at zero roll and pitch).  The propeller's advance speed uses the speed over
   ground, as the original does.
 """
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
@@ -137,7 +138,7 @@ class FossenRemusModel:
     stations: tuple              # x of the cross-flow strips [m]
 
     @classmethod
-    def from_parameters(cls, p=FossenRemusParameters()):
+    def from_parameters(cls, p: FossenRemusParameters = FossenRemusParameters()) -> "FossenRemusModel":
         """M_RB of the spheroid about the CO, M_A from Lamb's k-factors, D from the time constants."""
         a, b = p.L / 2.0, p.diam / 2.0
         S = 0.7 * p.L * p.diam
@@ -153,7 +154,8 @@ class FossenRemusModel:
         alpha_0 = 2.0 * (1.0 - e ** 2) / e ** 3 * (0.5 * log - e)
         beta_0 = 1.0 / e ** 2 - (1.0 - e ** 2) / (2.0 * e ** 3) * log
         k1, k2 = alpha_0 / (2.0 - alpha_0), beta_0 / (2.0 - beta_0)
-        k_prime = e ** 4 * (beta_0 - alpha_0) / ((2.0 - e ** 2) * (2.0 * e ** 2 - (2.0 - e ** 2) * (beta_0 - alpha_0)))
+        k_prime = (e ** 4 * (beta_0 - alpha_0)
+                   / ((2.0 - e ** 2) * (2.0 * e ** 2 - (2.0 - e ** 2) * (beta_0 - alpha_0))))
         MA = np.diag([m * k1, m * k2, m * k2, p.r44 * Ix, k_prime * Iy, k_prime * Iy])
         M = MRB + MA
         W = m * p.g
@@ -203,15 +205,16 @@ def _propeller(p, n, U):
     the bollard terms."""
     Va = p.wake * U
     if n > 0.0:
-        X = p.rho * p.D_prop ** 4 * (p.KT_0 * abs(n) * n + (p.KT_max - p.KT_0) / p.J_max * (Va / p.D_prop) * abs(n))
-        K = p.rho * p.D_prop ** 5 * (p.KQ_0 * abs(n) * n + (p.KQ_max - p.KQ_0) / p.J_max * (Va / p.D_prop) * abs(n))
+        J_n = (Va / p.D_prop) * abs(n)          # J n |n|, the advance term
+        X = p.rho * p.D_prop ** 4 * (p.KT_0 * abs(n) * n + (p.KT_max - p.KT_0) / p.J_max * J_n)
+        K = p.rho * p.D_prop ** 5 * (p.KQ_0 * abs(n) * n + (p.KQ_max - p.KQ_0) / p.J_max * J_n)
     else:
         X = p.rho * p.D_prop ** 4 * p.KT_0 * abs(n) * n
         K = p.rho * p.D_prop ** 5 * p.KQ_0 * abs(n) * n
     return X, K
 
 
-def clip_actuators(p, actual):
+def clip_actuators(p: FossenRemusParameters, actual: Sequence[float]) -> list[float]:
     """The actuator positions held within their limits [n rps, delta_r, delta_sp, delta_ss rad]."""
     lim = (p.n_max, p.fin_max, p.fin_max, p.fin_max)
     return [min(max(a, -m), m) for a, m in zip(actual, lim)]
@@ -230,7 +233,7 @@ def _servo_rate(command, position, limit, T):
     return rate
 
 
-def state_derivative(t, x, u, model):
+def state_derivative(t: float, x: Sequence[float], u: Sequence[float], model: FossenRemusModel) -> np.ndarray:
     """x_dot = f(t, x, u) for the 16 states of :data:`STATE_NAMES`, inputs :data:`INPUT_NAMES`.
 
     Written in scalars: it runs four times per RK4 sub-step.
