@@ -37,10 +37,11 @@ def main():
     ap.add_argument("--cycles", type=int, default=1000)
     ap.add_argument("--control-cycles", type=int, default=20)
     args = ap.parse_args()
-    from conftest import compiled_c_host
     from test_host_safety import CYCLES, CYCLES_C, FMUS, SHIPPED, c_cycles, valgrind_fmu_errors
 
     from auvdock.scenarios import build_all
+
+    from helpers import compiled_c_host
     failures = 0
     with tempfile.TemporaryDirectory(prefix="bench_host_") as tmp:
         tmp = Path(tmp)

@@ -30,7 +30,7 @@ An interrupt (SIGINT) kills the local workers at once, drops the pending runs an
 keeps the rows done.  Tasks are made lazily, a few per worker ahead.
 """
 import atexit
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
 import hashlib
 from itertools import product
@@ -47,7 +47,7 @@ import sys
 import tempfile
 import threading
 import time
-from typing import Optional
+from typing import Any, Optional
 import uuid
 import zipfile
 
@@ -82,9 +82,9 @@ from .safe_io import (
 
 __all__ = ["CampaignSpec", "load_spec", "with_navigation", "with_controller", "with_overrides", "draw",
            "run_campaign", "run_indices", "run_task", "wilson_interval", "summarise", "read_runs",
-           "stored_runs", "rerun", "stored_ssps", "compare_campaigns", "campaign_variables", "system_digest",
-           "read_manifest", "NoWorkersError", "NAVIGATION_MODES", "CONTROLLERS", "MANIFEST", "ROW_LOG",
-           "OUTPUTS"]
+           "stored_runs", "rerun", "campaign_tasks", "run_on_dask", "stored_ssps", "compare_campaigns",
+           "campaign_variables", "system_digest", "read_manifest", "NoWorkersError", "NAVIGATION_MODES",
+           "CONTROLLERS", "MANIFEST", "ROW_LOG", "OUTPUTS"]
 
 MANIFEST = "campaign.json"
 ROW_LOG = "runs.jsonl"
@@ -330,7 +330,9 @@ def _row_of(future, task):
         return _worker_died_row(task, f"{type(exc).__name__}: {exc}")
 
 
-def _run_on_dask(tasks, workers, on_row, scheduler=None, no_worker_timeout=60.0, scratch=None):
+def run_on_dask(tasks: Iterator[dict], workers: int, on_row: Callable[[dict], None],
+                scheduler: Optional[str] = None, no_worker_timeout: float = 60.0,
+                scratch: Optional[PathLike] = None) -> None:
     """Run the ``tasks`` (an iterator, drawn a few per worker ahead) and call ``on_row`` with each
     row as its run finishes.
 
@@ -431,8 +433,9 @@ class _Progress:
         self.stream.flush()
 
 
-def _tasks(spec, ssps, indices, seed, scratch, overrides=None, **extra):
-    """One task per index, made as the runner asks for it."""
+def campaign_tasks(spec: CampaignSpec, ssps: dict, indices: Iterable[int], seed: int, scratch: PathLike,
+                   overrides: Optional[dict] = None, **extra: Any) -> Iterator[dict]:
+    """One task (the keyword arguments of :func:`run_task`) per index, made as the runner asks for it."""
     for i in indices:
         yield dict(system=spec.system, inputs=spec.inputs, seed=seed, index=int(i), ssps=ssps,
                    scratch=str(scratch), overrides=overrides or {}, **extra)
@@ -470,7 +473,7 @@ def run_indices(spec: CampaignSpec, ssps: dict, indices: Iterable[int], seed: Op
     rows = []
     with tempfile.TemporaryDirectory(prefix="auvdock_runs_") as scratch:
         scratch = Path(scratch).resolve()
-        _run_on_dask(_tasks(spec, ssps, indices, seed, scratch, typed), _checked_workers(workers),
+        run_on_dask(campaign_tasks(spec, ssps, indices, seed, scratch, typed), _checked_workers(workers),
                      rows.append, scratch=scratch / "dask")
     return sorted(rows, key=lambda r: r["index"])
 
@@ -543,7 +546,7 @@ def run_campaign(spec: CampaignSpec, out_dir: PathLike, ssps: dict, runs: Option
         done = {i: r for i, r in read_row_log(out_dir / ROW_LOG).items() if not _died(r)}
         _one_blas_thread()
         todo = (i for i in range(runs) if i not in done)
-        tasks = _tasks(spec, ssps, todo, seed, (out_dir / SCRATCH).resolve(), overrides)
+        tasks = campaign_tasks(spec, ssps, todo, seed, (out_dir / SCRATCH).resolve(), overrides)
         bar = (_Progress(runs, csys.success, len(done), sum(bool(r.get(csys.success)) for r in done.values()))
                if progress else None)
         start, stopped = time.perf_counter(), False
@@ -554,7 +557,7 @@ def run_campaign(spec: CampaignSpec, out_dir: PathLike, ssps: dict, runs: Option
                     if bar:
                         bar(row)
                 if len(done) < runs:
-                    _run_on_dask(tasks, workers, on_row, scheduler, no_worker_timeout,
+                    run_on_dask(tasks, workers, on_row, scheduler, no_worker_timeout,
                                  (out_dir / SCRATCH / "dask").resolve())
         except BaseException:
             stopped = True
@@ -785,10 +788,10 @@ def rerun(campaign_dir: PathLike, index: int, out_dir: PathLike, ssps: Optional[
     rows = []
     with tempfile.TemporaryDirectory(prefix="auvdock_rerun_") as scratch:
         scratch = Path(scratch).resolve()
-        tasks = _tasks(spec, ssps, [int(index)], meta["seed"], scratch,
+        tasks = campaign_tasks(spec, ssps, [int(index)], meta["seed"], scratch,
                        _checked_overrides(spec, ssps), output=str(out_dir / f"run_{int(index)}.csv"),
                        figures_dir=str(out_dir))
-        _run_on_dask(tasks, 1, rows.append, scratch=scratch / "dask")
+        run_on_dask(tasks, 1, rows.append, scratch=scratch / "dask")
     row = rows[0]
     atomic_write_text(out_dir / "row.json", json.dumps(row, indent=2, default=str))
     return row, stored

@@ -1,4 +1,13 @@
-"""Session fixtures: the FMUs and SSP archives are built once, by the product's own build."""
+"""Session fixtures (the FMUs and SSP archives are built once, by the product's own build) and the
+check that every test is in exactly one tier.
+
+The tiers (markers, registered in pyproject.toml): ``unit`` builds no FMU and flies no closed
+loop (the numpy and scipy models, geometry, planning, codecs, specs, the CLI's refusals before a
+build); ``fmu`` builds the FMUs and drives one at a time through fmpy (or checks the built
+archives); ``scenario`` flies closed loops (of several FMUs, or of the controller and plant
+models in the design analysis), campaigns and the other engines.  ``pytest -m unit`` is the
+fast tier; the whole suite is ``bash scripts/test.sh``.
+"""
 from pathlib import Path
 
 import pytest
@@ -7,7 +16,22 @@ from auvdock.build import build_fmu
 from auvdock.fmu_instance import FmuInstance
 from auvdock.scenarios import build_all
 
+from helpers import RECORDING_OVERRIDES
+
 HERE = Path(__file__).parent
+TIERS = ("unit", "fmu", "scenario")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config, items):
+    """Refuse the collection if a test has no tier marker, or more than one (before ``-m``
+    selects among them, so that an unmarked test cannot hide outside a selection)."""
+    wrong = {item.nodeid: [t for t in TIERS if item.get_closest_marker(t)] for item in items}
+    wrong = {k: v for k, v in wrong.items() if len(v) != 1}
+    if wrong:
+        lines = [f"  {k}: {', '.join(v) or 'none'}" for k, v in sorted(wrong.items())]
+        raise pytest.UsageError(f"every test needs exactly one tier marker of {', '.join(TIERS)} "
+                                "(pytestmark = pytest.mark.<tier> for a whole module):\n" + "\n".join(lines))
 
 
 @pytest.fixture(scope="session")
@@ -34,17 +58,6 @@ def plant_instance(built):
     inst.close()
 
 
-# the recorded run plans with a small work budget per step, so that a plan spans steps
-# (the state tests save the controller mid-plan)
-RECORDING_OVERRIDES = {"slice_work": 2}
-
-
-def recording_controller_parameters(built):
-    """The controller's parameters in the recorded run: the docking SSP's, plus RECORDING_OVERRIDES."""
-    from auvdock.ssp import read_ssp
-    return {**read_ssp(built["docking"]).component("controller").parameters, **RECORDING_OVERRIDES}
-
-
 @pytest.fixture(scope="session")
 def controller_recording(built):
     """A 10 s fmpy docking run at 0.2 m/s, as the controller saw it.
@@ -66,52 +79,3 @@ def controller_recording(built):
     outputs = [{v: float(res[f"controller.{v}"][k + 1]) for v in out_names} for k in range(n)]
     return inputs, outputs, list(res.time[:n])
 
-
-def stepped(inst, t0, h, inputs, names):
-    """Feed inputs[k] and step from t0 + k h, for every k; the outputs after each step."""
-    get = inst.getter(names)
-    out = []
-    for k, values in enumerate(inputs):
-        t = t0 + k * h
-        inst.set_values(values, t)
-        inst.call("fmi2DoStep", t, inst.fmu.doStep, currentCommunicationPoint=t,
-                  communicationStepSize=h)
-        out.append(get(t + h))
-    return out
-
-
-def started(fmu_path, name, parameters=None, t0=0.0):
-    """An FmuInstance instantiated, set up, given parameters and initialised at t0."""
-    inst = FmuInstance(name, fmu_path)
-    inst.instantiate(t0)
-    inst.fmu.setupExperiment(startTime=t0)
-    if parameters:
-        inst.set_values(parameters, t0)
-    inst.fmu.enterInitializationMode()
-    inst.fmu.exitInitializationMode()
-    return inst
-
-
-def docking_campaign_pair(built, tmp_path_factory, spec, overrides):
-    """The docking-start campaign ``spec`` (TOML text) flown once per entry of ``overrides``
-    (name -> TOML lines of an [overrides] table, empty for none), the same draws each time:
-    name -> rows."""
-    from auvdock.campaign import load_spec, run_campaign
-    rows = {}
-    for name, lines in overrides.items():
-        path = tmp_path_factory.mktemp("campaign") / "spec.toml"
-        path.write_text(spec + (f"\n[overrides]\n{lines}\n" if lines else ""))
-        rows[name] = run_campaign(load_spec(path), path.parent / "out", {"docking": built["docking"]},
-                                  workers=2, progress=False)
-    return rows
-
-
-def compiled_c_host(source, folder):
-    """A C host of tests/c_host/ (``source``) compiled with gcc into ``folder``: the executable."""
-    import shutil
-    import subprocess
-    gcc = shutil.which("gcc")
-    assert gcc, f"gcc is needed to build the C host ({source})"
-    exe = Path(folder) / Path(source).stem
-    subprocess.run([gcc, "-O1", "-Wall", "-o", str(exe), str(source), "-ldl"], check=True)
-    return exe

@@ -11,6 +11,8 @@ import pkgutil
 
 import pytest
 
+pytestmark = pytest.mark.unit
+
 PACKAGES = ("auvdock", "auvdock_plant", "auvdock_smc", "auvdock_pid", "auvdock_guidance", "auvdock_launcher",
             "auvdock_navigation", "auvdock_fmu_base")
 

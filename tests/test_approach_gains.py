@@ -14,6 +14,8 @@ import pytest
 from auvdock.campaign import load_spec, run_indices
 from auvdock_smc.parameters import DEFAULT_GAINS
 
+pytestmark = pytest.mark.scenario
+
 SPEC = """
 [campaign]
 name = "approach"

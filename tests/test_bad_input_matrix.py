@@ -19,6 +19,8 @@ import pytest
 
 from auvdock.fmu_instance import FMICallException, FmuInstance
 
+pytestmark = pytest.mark.fmu
+
 OK, DISCARD, ERROR, FATAL = 0, 2, 3, 4
 FMUS = ("AuvPlant", "SmcController", "PidController", "Launcher", "Navigation")
 

@@ -7,12 +7,15 @@ environment is exactly what ``auvdock host-env`` prints (the README's recipe).
 from pathlib import Path
 import subprocess
 
-from conftest import compiled_c_host, recording_controller_parameters
 from fmpy import extract, read_model_description
 import numpy as np
 import pytest
 
 from auvdock.host_env import python_host_env
+
+from helpers import compiled_c_host, recording_controller_parameters
+
+pytestmark = pytest.mark.fmu
 
 HOST_C = Path(__file__).parent / "c_host" / "fmi2_host.c"
 

@@ -51,6 +51,7 @@ def _comparable(row):
             if k != "wall_time_s"}
 
 
+@pytest.mark.unit
 def test_draws_are_reproducible_per_index_and_follow_the_spec(spec):
     a = [draw(spec.inputs, 7, i) for i in range(200)]
     assert draw(spec.inputs, 7, 5) == a[5] and draw(spec.inputs, 8, 5) != a[5]
@@ -62,6 +63,7 @@ def test_draws_are_reproducible_per_index_and_follow_the_spec(spec):
     assert np.abs(heading).max() <= 5.0 and 2.0 < heading.std() < 3.5   # clipped N(0, 3)
 
 
+@pytest.mark.unit
 def test_bad_spec_names_the_input(tmp_path):
     path = tmp_path / "bad.toml"
     path.write_text('[campaign]\nsystem = "docking"\n[inputs]\ncurrent_speed = {uniform = [1.0]}\n')
@@ -72,6 +74,7 @@ def test_bad_spec_names_the_input(tmp_path):
         load_spec(path)
 
 
+@pytest.mark.unit
 def test_wilson_interval():
     # closed form for k = n: [n / (n + z^2), 1]
     lo, hi = wilson_interval(100, 100)
@@ -80,6 +83,7 @@ def test_wilson_interval():
     assert (lo + hi) / 2 == pytest.approx(0.5) and 0.09 < hi - lo < 0.2
 
 
+@pytest.mark.scenario
 def test_local_pool_writes_the_outputs_and_judges_by_the_launcher(local_run):
     out, rows = local_run
     assert [r["index"] for r in rows] == [0, 1, 2] and not any(r["error"] for r in rows)
@@ -101,12 +105,14 @@ def test_local_pool_writes_the_outputs_and_judges_by_the_launcher(local_run):
             assert 0.0 <= r["nose_miss"] <= 0.5 and r["hull_angle"] <= math.atan(0.375)
 
 
+@pytest.mark.scenario
 def test_dask_local_cluster_gives_identical_rows(local_run, spec, ssps, tmp_path):
     _, rows = local_run
     dask_rows = run_campaign(spec, tmp_path, ssps, workers=2, dask=True, progress=False)
     assert [_comparable(r) for r in dask_rows] == [_comparable(r) for r in rows]
 
 
+@pytest.mark.scenario
 def test_rerun_reproduces_its_row(local_run, tmp_path):
     out, rows = local_run
     row, stored = rerun(out, 1, tmp_path)
@@ -114,6 +120,7 @@ def test_rerun_reproduces_its_row(local_run, tmp_path):
     assert (tmp_path / "run_1.csv").stat().st_size > 0 and (tmp_path / "docking_3d.png").exists()
 
 
+@pytest.mark.scenario
 def test_a_failing_run_is_recorded_and_the_campaign_goes_on(spec, ssps, tmp_path):
     spec.inputs = dict(spec.inputs, scale_thrust=5.0)       # above the plant's declared maximum 2.0
     rows = run_campaign(spec, tmp_path, ssps, runs=2, workers=1, progress=False)
@@ -121,6 +128,7 @@ def test_a_failing_run_is_recorded_and_the_campaign_goes_on(spec, ssps, tmp_path
     assert json.loads((tmp_path / "summary.json").read_text())["rates"]["errors"]["count"] == 2
 
 
+@pytest.mark.scenario
 def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
     from auvdock.cli import main
     spec = tmp_path / "small.toml"
@@ -154,6 +162,7 @@ def test_command_line_campaign_and_rerun(built, tmp_path, capsys):
                  "--build", build]) == 2       # 2 runs: 0 and 1
 
 
+@pytest.mark.scenario
 def test_command_line_set_reaches_every_run_and_its_rerun(built, local_run, tmp_path):
     """``--set`` overrides a parameter in every run and is written into the stored spec, so
     that ``campaign rerun`` flies the same plant: here Hall and Anstee's REMUS, whose higher
@@ -173,6 +182,7 @@ def test_command_line_set_reaches_every_run_and_its_rerun(built, local_run, tmp_
     assert main(["campaign", "rerun", str(out), "0", "--out", str(tmp_path / "r")]) == 0
 
 
+@pytest.mark.scenario
 def test_both_controllers_side_by_side(built, tmp_path, capsys):
     """``--controller both``: the same draws flown by the SMC and by the PID, each judged by
     the station, and a comparison table and heatmaps beside them."""
@@ -192,6 +202,7 @@ def test_both_controllers_side_by_side(built, tmp_path, capsys):
     assert (tmp_path / "c" / "comparison.png").stat().st_size > 10_000
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("navigation, controller, wave, told", [
     ("sensors", "smc", 0.5, True), ("sensors", "pid", 0.5, True), ("sensors", "smc", 0.0, False),
     ("perfect", "smc", 0.5, False)])
@@ -210,6 +221,7 @@ def test_a_navigated_run_in_a_swell_is_told_its_sea_state(navigation, controller
     assert over.get("controller.follow_flow", False) == (told and controller == "smc")
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("start, wave, prior", [("docking", 0.5, True), ("homing", 0.5, False),
                                                 ("docking", 0.0, False)])
 def test_a_docking_start_on_the_sensors_has_the_swell_a_homing_leaves(start, wave, prior):
@@ -229,6 +241,7 @@ def test_a_docking_start_on_the_sensors_has_the_swell_a_homing_leaves(start, wav
         assert mean[0] == pytest.approx(0.2 * math.cos(math.radians(30.0)))
 
 
+@pytest.mark.unit
 def test_every_shipped_spec_passes_the_schema():
     """campaigns/*.toml and the specs stored beside the shipped results (docs/campaigns), which
     campaign rerun reads back."""
@@ -240,11 +253,12 @@ def test_every_shipped_spec_passes_the_schema():
         assert load_spec(path).system == "docking"
 
 
+@pytest.mark.scenario
 def test_a_million_runs_are_drawn_a_few_at_a_time(spec, ssps, tmp_path):
     """The runner takes tasks from a generator as workers free up: when the first row of a
     10^6-run campaign is in, no more than two tasks per worker (and the one replacing the
     finished) have been made."""
-    from auvdock.campaign import _run_on_dask, _tasks
+    from auvdock.campaign import campaign_tasks, run_on_dask
 
     class Enough(Exception):
         pass
@@ -252,7 +266,8 @@ def test_a_million_runs_are_drawn_a_few_at_a_time(spec, ssps, tmp_path):
     made = []
 
     def counted():
-        for task in _tasks(spec, {k: str(v) for k, v in ssps.items()}, range(10 ** 6), spec.seed, tmp_path):
+        paths = {k: str(v) for k, v in ssps.items()}
+        for task in campaign_tasks(spec, paths, range(10 ** 6), spec.seed, tmp_path):
             made.append(task["index"])
             yield task
 
@@ -260,5 +275,5 @@ def test_a_million_runs_are_drawn_a_few_at_a_time(spec, ssps, tmp_path):
         raise Enough
 
     with pytest.raises(Enough):
-        _run_on_dask(counted(), 1, first_row, scratch=tmp_path / "dask")
+        run_on_dask(counted(), 1, first_row, scratch=tmp_path / "dask")
     assert 1 <= len(made) <= 2 * 1 + 1

@@ -20,6 +20,8 @@ from test_campaign import SPEC as CAMPAIGN_SPEC
 from auvdock.campaign import ROW_LOG, SCRATCH, WORKER_DIED, load_spec, read_runs, run_campaign
 from auvdock.safe_io import read_row_log, rows_equal
 
+pytestmark = pytest.mark.scenario
+
 # test_campaign's docking-start campaign, flown for 1 s
 SPEC = CAMPAIGN_SPEC.replace("runs = 3", "runs = 12").replace("seed = 7", "seed = 5").replace(
     "stop_time = 12.0", "stop_time = 1.0")

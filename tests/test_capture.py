@@ -7,12 +7,15 @@ speed and time are checked against the closed form to rounding error.
 """
 import math
 
-from conftest import started
 import numpy as np
 import pytest
 
 from auvdock.exceptions import CosimError
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
+
+from helpers import started
+
+pytestmark = pytest.mark.fmu
 
 NOSE = NOSE_OFFSET
 H = 0.1

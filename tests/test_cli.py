@@ -14,6 +14,7 @@ def auvdock(*args, cwd=None):
                           capture_output=True, text=True, timeout=600)
 
 
+@pytest.mark.fmu
 def test_build_makes_self_contained_ssp(tmp_path):
     proc = auvdock("build", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
@@ -23,6 +24,7 @@ def test_build_makes_self_contained_ssp(tmp_path):
     assert auvdock("validate", str(tmp_path / "AuvPlant.fmu")).returncode == 0
 
 
+@pytest.mark.fmu
 def test_run_turning_circle_writes_csv_figures_and_summary(tmp_path):
     proc = auvdock("run", "turning-circle", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
@@ -36,6 +38,7 @@ def test_run_turning_circle_writes_csv_figures_and_summary(tmp_path):
         assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
 
 
+@pytest.mark.scenario
 def test_run_builds_and_flies_the_pid_variant_on_its_own(tmp_path):
     """`auvdock run docking --controller pid` into an empty folder builds only the FMUs the
     PID system needs (no SmcController) and docks, judged by the launcher."""
@@ -50,6 +53,7 @@ def test_run_builds_and_flies_the_pid_variant_on_its_own(tmp_path):
     assert summary["nose_miss_m"] < 0.5                 # inside the funnel's mouth
 
 
+@pytest.mark.scenario
 def test_set_takes_a_boolean_parameter(built, tmp_path):
     """--set INSTANCE.VAR=false reaches a Boolean parameter; a word that is neither is refused.
 
@@ -72,12 +76,14 @@ def test_set_takes_a_boolean_parameter(built, tmp_path):
     assert "controller.follow_flow is a Boolean: give true or false, not 'maybe'" in bad.stderr
 
 
+@pytest.mark.fmu
 def test_bad_stop_time_is_refused_before_anything_runs(tmp_path):
     """A stop time that is not on the 0.1 s grid is refused before anything runs."""
     proc = auvdock("run", "turning-circle", "--out", str(tmp_path), "--stop-time", "1.05")
     assert proc.returncode == 2 and "error:" in proc.stderr and "whole number" in proc.stderr
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("args, other", [(["--plant-set", "3"], "--unadjusted-fraction"),
                                          (["--unadjusted-fraction", "1.5"], "--plant-set")])
 def test_analyse_refuses_a_plant_the_plant_fmu_has_not(args, other):
@@ -89,6 +95,7 @@ def test_analyse_refuses_a_plant_the_plant_fmu_has_not(args, other):
     assert f"{args[0]} {args[1]}" in proc.stderr and other not in proc.stderr
 
 
+@pytest.mark.fmu
 def test_run_failure_is_reported_with_component_variable_and_time(built, tmp_path):
     """Both stern planes hard over pitch the vehicle into a loop: at 85 deg of pitch the plant
     discards the step. The command exits 2 and names the component, the call, the time and the
@@ -111,6 +118,7 @@ def test_run_failure_is_reported_with_component_variable_and_time(built, tmp_pat
     assert abs(res["plant.theta"][-1]) > 1.3          # it was on its way past 85 deg
 
 
+@pytest.mark.unit
 def test_paths_command_writes_figures_and_comparison(tmp_path):
     proc = auvdock("paths", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr
@@ -120,6 +128,7 @@ def test_paths_command_writes_figures_and_comparison(tmp_path):
         assert (tmp_path / png).read_bytes()[:4] == b"\x89PNG"
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("engine", ["fmpy", "libcosim"])
 def test_two_runs_write_bit_identical_csvs(built, tmp_path, engine):
     """Determinism: the same scenario, run twice in two processes, gives the same bytes."""
@@ -133,6 +142,7 @@ def test_two_runs_write_bit_identical_csvs(built, tmp_path, engine):
     assert len(csvs[0]) > 10_000 and csvs[0] == csvs[1]
 
 
+@pytest.mark.unit
 def test_floor_reports_the_lbl_floor_and_refuses_an_unknown_figure():
     """`auvdock floor`: the shipped 1 m fixes every 5 s leave about half a metre across (no
     filter beats it), 5 cm fixes each second under 2 cm; a figure the navigation has not,
@@ -155,6 +165,7 @@ def test_floor_reports_the_lbl_floor_and_refuses_an_unknown_figure():
     assert bad.returncode == 2 and "lbl_period" in bad.stderr
 
 
+@pytest.mark.scenario
 def test_force_replaces_an_earlier_result_only_once_the_run_has_succeeded(built, tmp_path):
     """--force over a folder with a result and a failed run's leftovers: the new CSV and summary
     replace the old, and failed/ (superseded) goes; no staging folder is left beside it."""

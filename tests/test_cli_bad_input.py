@@ -195,21 +195,25 @@ def run_case(argv, text, tmp_path, capsys, files, spec_text=None):
     assert snapshot(area) == before
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("case, spec_text, text", SPEC_CASES, ids=[c[0] for c in SPEC_CASES])
 def test_a_bad_spec_exits_2_naming_the_key_and_changes_nothing(case, spec_text, text, tmp_path, capsys,
                                                                files):
     run_case(CAMPAIGN_ARGS, text, tmp_path, capsys, files, spec_text)
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("case, argv, text", CLI_CASES, ids=[c[0] for c in CLI_CASES])
 def test_a_bad_option_exits_2_naming_it_and_changes_nothing(case, argv, text, tmp_path, capsys, files):
     run_case(argv, text, tmp_path, capsys, files)
 
 
+@pytest.mark.unit
 def test_there_are_at_least_forty_cases():
     assert len(SPEC_CASES) + len(CLI_CASES) >= 40
 
 
+@pytest.mark.scenario
 def test_a_fresh_output_folder_is_not_made_by_a_refused_command(files, tmp_path, capsys):
     out = tmp_path / "new"
     spec_file = tmp_path / "spec.toml"
@@ -220,6 +224,7 @@ def test_a_fresh_output_folder_is_not_made_by_a_refused_command(files, tmp_path,
     capsys.readouterr()
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("argv, text", [
     (["run", "docking", "--ssp", "BAD_SSP", "--out", "OUT"], "not_a_zip.ssp"),
     (["campaign", "SPEC", "--out", "OUT", "--workers", "0"], "--workers"),

@@ -13,6 +13,8 @@ import time
 import pytest
 from test_campaign_crash import SPEC
 
+pytestmark = pytest.mark.scenario
+
 
 def auvdock(tmpdir, *args, cwd=None):
     env = dict(os.environ, TMPDIR=str(tmpdir))

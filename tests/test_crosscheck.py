@@ -12,6 +12,8 @@ import pytest
 
 from auvdock.crosscheck import CROSSCHECK_INPUTS, rerun_crosscheck
 
+pytestmark = pytest.mark.fmu
+
 ROOT = Path(__file__).parents[1] / "crosscheck"
 
 

@@ -24,6 +24,7 @@ def trials(built):
             run_captive_tests(plant, seed=1))
 
 
+@pytest.mark.fmu
 def test_controller_fmu_carries_no_plant_code(built):
     names = zipfile.ZipFile(built["SmcController"]).namelist()
     ours = [n for n in names if n.startswith("resources/auvdock")]
@@ -35,6 +36,7 @@ def test_controller_fmu_carries_no_plant_code(built):
             assert b"auvdock_plant" not in zipfile.ZipFile(built["SmcController"]).read(n), n
 
 
+@pytest.mark.fmu
 def test_identification_is_repeatable(trials):
     """Re-running the documented identification gives the shipped coefficients (the plant is
     deterministic, so to rounding)."""
@@ -45,6 +47,7 @@ def test_identification_is_repeatable(trials):
     assert model.servo == shipped.servo
 
 
+@pytest.mark.fmu
 def test_design_model_predicts_a_programme_it_was_not_fitted_on(trials):
     """R^2 of the body accelerations on the held-out programme: >= 0.93 in every DOF (roll and
     pitch are the weakest, the fins' stall being outside the model; measured 0.95)."""
@@ -53,6 +56,7 @@ def test_design_model_predicts_a_programme_it_was_not_fitted_on(trials):
     assert r2["u"] > 0.99 and r2["v"] > 0.97
 
 
+@pytest.mark.fmu
 def test_trials_alone_leave_the_yaw_damping_undetermined(trials):
     """Why the captive tests: fitted on the free-running trials alone, the yaw damping
     dr_dot/dr at trim is off the plant's by more than 50 %; with them, within 15 %."""
@@ -64,6 +68,7 @@ def test_trials_alone_leave_the_yaw_damping_undetermined(trials):
     assert abs(Nr["both"] / plant_Nr - 1) < 0.15
 
 
+@pytest.mark.fmu
 def test_servo_lags_are_identified(trials):
     """The fin and propeller lags from the logged actuator responses: within 2 % of the
     plant's servo (0.1 s and 1 s, the FMU's documented actuator model), the fin slew within 2 %
@@ -74,6 +79,7 @@ def test_servo_lags_are_identified(trials):
     assert report["servo"]["fin_rate_max"] == pytest.approx(np.radians(60), rel=0.02)
 
 
+@pytest.mark.scenario
 def test_the_mismatch_is_real_and_declared():
     """The design model is not the plant: its linearisation differs, and the analysis declares
     by how much and sizes the switching gains for it (eq. 3.12 r >= r_min per mode)."""
@@ -90,6 +96,7 @@ def test_the_mismatch_is_real_and_declared():
         assert m["switching_gain_r"] >= m["switching_gain_min"]
 
 
+@pytest.mark.scenario
 def test_the_analysis_declares_the_mismatch_to_another_remus():
     """Checked against Hall and Anstee's REMUS (``coefficient_set`` = 2: 1.8 times the axial
     drag, a 7 % longer fin arm), the declared mismatch grows where those figures act, the

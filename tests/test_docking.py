@@ -19,6 +19,8 @@ from auvdock.ssp import read_ssp
 from auvdock_fmu_base.signals import Phase
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
+pytestmark = pytest.mark.scenario
+
 NOSE_TOLERANCE = 0.05      # m, paper 5.2
 
 

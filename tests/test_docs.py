@@ -25,6 +25,7 @@ def _stale_message(stale, command):
     return f"stale: {pages}; run `{command}` from the repository root and commit the pages"
 
 
+@pytest.mark.fmu
 def test_every_fmu_page_shows_the_interface_of_the_fmu_built_now(built):
     pages = interface_pages({name: built[name] for name in FMUS}, ROOT / "docs")
     assert set(pages) == {ROOT / "docs" / "fmus" / f"{name}.md" for name in FMUS}
@@ -32,6 +33,7 @@ def test_every_fmu_page_shows_the_interface_of_the_fmu_built_now(built):
     assert not stale, _stale_message(stale, "auvdock docs --only interfaces")
 
 
+@pytest.mark.fmu
 def test_every_interface_table_lists_each_variable_of_its_fmu_once(built):
     from fmpy import read_model_description
     for name in FMUS:
@@ -41,6 +43,7 @@ def test_every_interface_table_lists_each_variable_of_its_fmu_once(built):
         assert sorted(rows) == sorted(names), name
 
 
+@pytest.mark.unit
 def test_the_results_pages_are_the_tables_of_the_shipped_summaries():
     pages = results_pages(ROOT, readme=True)
     assert set(pages) == {ROOT / "docs" / "results" / "README.md", ROOT / "README.md"}
@@ -58,6 +61,7 @@ def _one_campaign_root(tmp_path):
     return tmp_path
 
 
+@pytest.mark.unit
 def test_a_changed_summary_makes_the_results_pages_stale_until_regenerated(tmp_path):
     from auvdock.cli import main
     root = _one_campaign_root(tmp_path)
@@ -75,11 +79,13 @@ def test_a_changed_summary_makes_the_results_pages_stale_until_regenerated(tmp_p
     assert "99.0 % (94.5–99.8)" in (root / "README.md").read_text()
 
 
+@pytest.mark.unit
 def test_the_hand_written_text_around_a_generated_block_is_kept():
     text = f"intro\n{begin_marker('k')}\nold\n{end_marker('k')}\noutro\n"
     assert replace_block(text, "k", "new") == f"intro\n{begin_marker('k')}\nnew\n{end_marker('k')}\noutro\n"
 
 
+@pytest.mark.unit
 def test_a_page_without_its_markers_is_refused_with_its_name(tmp_path, capsys):
     from auvdock.cli import main
     root = _one_campaign_root(tmp_path)

@@ -44,6 +44,7 @@ def master_run(scenario, ssp, out):
     return read_csv(out / f"{scenario}.csv")
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("scenario", ["docking", "homing-docking"])
 def test_ecos_runs_the_ssp_unchanged_and_captures_where_our_master_does(built, scenario, tmp_path):
     ours = master_run(scenario, built[scenario], tmp_path)
@@ -61,6 +62,7 @@ def test_ecos_runs_the_ssp_unchanged_and_captures_where_our_master_does(built, s
     np.testing.assert_array_equal(theirs["launcher.capture_status"], ours["launcher.capture_status"])
 
 
+@pytest.mark.scenario
 def test_overrides_reach_ecos(built):
     """An override is written into the parameter set ecos applies: the launcher drifts at 0.1 m/s."""
     res = simulate_ecos(built["docking"], SimulationSettings(stop_time=2.0,
@@ -68,6 +70,7 @@ def test_overrides_reach_ecos(built):
     np.testing.assert_allclose(np.diff(res["launcher.launcher_Y"]) / 0.1, 0.1, atol=1e-9)
 
 
+@pytest.mark.unit
 def test_the_child_finds_ecos_libraries_through_its_own_environment():
     lib = tbb_library_dir()
     assert lib is not None and (lib / "libtbb.so.12").exists()
@@ -75,6 +78,7 @@ def test_the_child_finds_ecos_libraries_through_its_own_environment():
     assert env["LD_LIBRARY_PATH"].split(":") == [str(lib), "/elsewhere"]
 
 
+@pytest.mark.scenario
 def test_a_crash_in_ecos_is_an_error_of_the_run_not_of_the_caller(built, tmp_path, monkeypatch):
     """With scipy not importable, the FMUs cannot start and ecos dies in native code (SIGSEGV);
     the run reports it as a CosimError naming the engine, and this process goes on."""

@@ -7,9 +7,12 @@ holds a planned stage-1 path and the guidance phase, and the replay crosses stag
 import json
 import struct
 
-from conftest import recording_controller_parameters, started, stepped
 import numpy as np
 import pytest
+
+from helpers import recording_controller_parameters, started, stepped
+
+pytestmark = pytest.mark.fmu
 
 H = 0.1
 _HEAD = struct.Struct("<8sHI")

@@ -12,6 +12,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.fmu
+
 BENCH = Path(__file__).resolve().parents[1] / "bench" / "bench_state_fuzz.py"
 MUTATIONS = 500
 FMUS = ("AuvPlant", "SmcController", "PidController", "Launcher", "Navigation")

@@ -8,8 +8,12 @@ shipped ``retry_steer_pole1..3`` and with them set to the first approach's poles
 """
 from pathlib import Path
 
+import pytest
+
 from auvdock.campaign import load_spec, run_indices
 from auvdock_smc.parameters import DEFAULT_GAINS
+
+pytestmark = pytest.mark.scenario
 
 SPEC = Path(__file__).resolve().parents[1] / "campaigns" / "envelope.toml"
 HARD = (178, 296, 828, 882, 997)

@@ -9,6 +9,8 @@ from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherS
 from auvdock_guidance.homing_path import plan_homing_path
 from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
 
+pytestmark = pytest.mark.unit
+
 
 def flying(position, psi=0.0, speed=2.0):
     """The measured state (u v w p q r X Y Z phi theta psi) of a level vehicle at ``position``

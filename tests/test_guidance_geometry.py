@@ -13,6 +13,8 @@ from auvdock_guidance.homing_path import (
     unit_vector,
 )
 
+pytestmark = pytest.mark.unit
+
 RHO = 6.0
 RNG = np.random.default_rng(7)
 # planar goals (x, y, heading deg) from the field notes, start at the origin heading 0

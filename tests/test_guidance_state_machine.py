@@ -4,6 +4,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from auvdock_fmu_base.signals import Phase
 from auvdock_fmu_base.state_codec import decode_state, encode_state
@@ -12,6 +13,8 @@ from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherS
 from auvdock_guidance.guidance_state import GuidanceMemory, PathHold
 from auvdock_guidance.transitions import Transition, run_transitions
 from auvdock_launcher.motion import LauncherMotion, docking_point, docking_velocity
+
+pytestmark = pytest.mark.unit
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "design" / "guidance-state-machine.md"
 

@@ -11,12 +11,15 @@ import subprocess
 import sys
 import zipfile
 
-from conftest import compiled_c_host
 from fmpy import extract, read_model_description
 import pytest
 
 from auvdock.host_env import python_host_env
 from auvdock.host_safety import LINUX_BINARY, exit_destructor_state
+
+from helpers import compiled_c_host
+
+pytestmark = pytest.mark.fmu
 
 FMUS = ("AuvPlant", "SmcController", "PidController", "Launcher", "Navigation")
 CYCLES_C = Path(__file__).parent / "c_host" / "fmi2_cycles.c"

@@ -32,6 +32,7 @@ def nominal(built):
     return run(built)
 
 
+@pytest.mark.fmu
 def test_controller_fmu_validates_and_wires_by_name(built):
     assert validate_fmu(str(built["SmcController"])) == []
     md = read_model_description(str(built["SmcController"]))
@@ -44,6 +45,7 @@ def test_controller_fmu_validates_and_wires_by_name(built):
     assert len(system.connections) == 12 + 4
 
 
+@pytest.mark.scenario
 def test_lane_change_targets(nominal):
     res, m = nominal
     # no controller step near a stall (a guard; bench/bench_step_times.py measures the figures)
@@ -59,6 +61,7 @@ def test_lane_change_targets(nominal):
     assert abs(res["plant.Y"][t >= 30][0] - 2.0) < 0.05
 
 
+@pytest.mark.scenario
 def test_commands_within_limits(nominal):
     res, _ = nominal
     assert np.all(np.abs(res["controller.n_cmd"]) <= 20.0 + 1e-12)
@@ -66,6 +69,7 @@ def test_commands_within_limits(nominal):
         assert np.all(np.abs(res[f"controller.{c}"]) <= FIN_MAX + 1e-12)
 
 
+@pytest.mark.scenario
 def test_sliding_variables_stay_in_their_layers_once_reached(nominal):
     res, _ = nominal
     for mode in ("surge", "dive", "steer", "roll"):
@@ -78,6 +82,7 @@ def test_sliding_variables_stay_in_their_layers_once_reached(nominal):
         assert np.abs(s[res.time >= 40]).max() < 1e-3 * phi + 1e-6   # and it settles on s = 0
 
 
+@pytest.mark.scenario
 def test_boundary_layer_prevents_chattering(built, nominal):
     """A layer 20x thinner (same r) leaves the fins chattering; the shipped one keeps them smooth."""
     _, m = nominal
@@ -90,6 +95,7 @@ def test_boundary_layer_prevents_chattering(built, nominal):
         assert m_thin[f"total_variation_{c}"] > 10 * smooth
 
 
+@pytest.mark.scenario
 @pytest.mark.parametrize("scale", [0.8, 1.2])
 def test_robust_to_20_percent_model_error(built, scale):
     """Plant coefficients all off by the same +-20 %; the controller keeps its nominal model."""
@@ -99,6 +105,7 @@ def test_robust_to_20_percent_model_error(built, scale):
     assert m["max_abs_e_Z_after_40s"] <= 0.03
 
 
+@pytest.mark.scenario
 def test_flies_a_remus_it_was_not_identified_on(built):
     """Hall and Anstee's REMUS file (``coefficient_set`` = 2): more drag, a longer fin arm, less
     buoyancy.  The lane change settles to the same 3 cm as under +-20 % of every group."""
@@ -108,6 +115,7 @@ def test_flies_a_remus_it_was_not_identified_on(built):
     assert m["max_abs_e_u_after_40s"] <= 0.03
 
 
+@pytest.mark.scenario
 def test_saturation_recovers_without_overshoot(built):
     """A 15 m lane change with e_max = 5 m holds the rudder at its limit for seconds, then recovers.
 
@@ -127,6 +135,7 @@ def test_saturation_recovers_without_overshoot(built):
     assert abs(res["plant.Y"][-1] - 15.0) < 0.01
 
 
+@pytest.mark.scenario
 def test_controller_rejects_bad_parameters_without_fatal(built):
     """A zero boundary layer and a mode out of range: the controller answers Discard or Error (never
     Fatal), the master names the component, and the log the parameter."""
@@ -138,5 +147,6 @@ def test_controller_rejects_bad_parameters_without_fatal(built):
         assert any(re.search(rf"\b{name}\b", m) for m in err.value.messages)
 
 
+@pytest.mark.unit
 def test_total_variation():
     assert total_variation([0, 1, 0, 1]) == 3.0

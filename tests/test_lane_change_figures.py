@@ -4,6 +4,10 @@ import json
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = pytest.mark.scenario
+
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

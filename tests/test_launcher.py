@@ -10,6 +10,8 @@ from auvdock.master import SimulationSettings, simulate
 from auvdock.scenarios import fmu_connectors
 from auvdock.ssp import Component, System, read_ssp, write_ssp
 
+pytestmark = pytest.mark.fmu
+
 
 def run_launcher(built, tmp_path, stop=21.0, **params):
     comp = Component("launcher", "resources/Launcher.fmu", fmu_connectors(built["Launcher"]), params)

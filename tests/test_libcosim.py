@@ -10,6 +10,8 @@ from auvdock.libcosim_runner import simulate_libcosim
 from auvdock.master import SimulationSettings, simulate
 from auvdock.ssp import read_ssp
 
+pytestmark = pytest.mark.scenario
+
 POSITION_BOUND = 1e-3     # m
 
 

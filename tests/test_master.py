@@ -24,6 +24,7 @@ def toy_system(toy_fmus, tmp_path, clock_params=None, stop=1.0):
     return read_ssp(path)
 
 
+@pytest.mark.scenario
 def test_jacobi_delays_by_one_step(toy_fmus, tmp_path):
     """libcosim's fixed-step coupling: the follower sees the clock's t_k while stepping to t_{k+1}."""
     res = simulate(toy_system(toy_fmus, tmp_path), SimulationSettings(step_size=0.1))
@@ -32,6 +33,7 @@ def test_jacobi_delays_by_one_step(toy_fmus, tmp_path):
     np.testing.assert_allclose(res["follower.y"][1:], res.time[:-1], atol=1e-12)
 
 
+@pytest.mark.scenario
 def test_gauss_seidel_sees_the_new_value(toy_fmus, tmp_path):
     res = simulate(toy_system(toy_fmus, tmp_path),
                    SimulationSettings(step_size=0.1, coupling="gauss-seidel",
@@ -39,6 +41,7 @@ def test_gauss_seidel_sees_the_new_value(toy_fmus, tmp_path):
     np.testing.assert_allclose(res["follower.y"][1:], res.time[1:], atol=1e-12)
 
 
+@pytest.mark.scenario
 def test_time_is_counted_not_accumulated(toy_fmus, tmp_path):
     system = toy_system(toy_fmus, tmp_path, stop=100.0)
     system.components.pop()            # the clock alone (the follower caps x at 1.55)
@@ -47,6 +50,7 @@ def test_time_is_counted_not_accumulated(toy_fmus, tmp_path):
     assert res.time[-1] == 100.0 and res.time[777] == 0.1 * 777
 
 
+@pytest.mark.scenario
 def test_csv_columns_and_round_trip(toy_fmus, tmp_path):
     out = tmp_path / "run.csv"
     res = simulate(toy_system(toy_fmus, tmp_path), SimulationSettings(output=out))
@@ -55,6 +59,7 @@ def test_csv_columns_and_round_trip(toy_fmus, tmp_path):
     np.testing.assert_array_equal(back.data, res.data)     # repr() floats round-trip exactly
 
 
+@pytest.mark.scenario
 def test_discarded_step_names_component_variable_and_time_and_keeps_csv(toy_fmus, tmp_path):
     """follower.x is declared <= 1.55: the clock passes it at t = 1.6 s."""
     out = tmp_path / "fail.csv"
@@ -69,6 +74,7 @@ def test_discarded_step_names_component_variable_and_time_and_keeps_csv(toy_fmus
     assert len(e.results) == 17
 
 
+@pytest.mark.scenario
 def test_non_finite_output_is_reported(toy_fmus, tmp_path):
     with pytest.raises(CosimError) as err:
         simulate(toy_system(toy_fmus, tmp_path, {"nan_from": 0.55}), SimulationSettings())
@@ -77,6 +83,7 @@ def test_non_finite_output_is_reported(toy_fmus, tmp_path):
     assert "clock" in str(err.value) and "t_out" in str(err.value)
 
 
+@pytest.mark.scenario
 def test_parameter_bindings_are_applied(toy_fmus, tmp_path):
     system = toy_system(toy_fmus, tmp_path, {"nan_from": 0.25})
     assert system.component("clock").parameters == {"nan_from": 0.25}
@@ -87,6 +94,7 @@ def test_parameter_bindings_are_applied(toy_fmus, tmp_path):
     assert math.isfinite(res["clock.t_out"][-1])
 
 
+@pytest.mark.scenario
 def test_wiring_errors(toy_fmus, tmp_path):
     system = toy_system(toy_fmus, tmp_path)
     system.connections.append(Connection("follower", "y", "follower", "x"))
@@ -101,6 +109,7 @@ def test_wiring_errors(toy_fmus, tmp_path):
         simulate(toy_system(toy_fmus, tmp_path), SimulationSettings(step_size=0.3))
 
 
+@pytest.mark.unit
 def test_malformed_ssp(tmp_path):
     bad = tmp_path / "bad.ssp"
     with zipfile.ZipFile(bad, "w") as z:

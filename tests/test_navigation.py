@@ -10,7 +10,6 @@ covariance the filter reports (consistency).
 from dataclasses import replace
 import math
 
-from conftest import started
 import numpy as np
 import pytest
 
@@ -27,12 +26,15 @@ from auvdock_navigation.sensors import (
     ranging_sample,
 )
 
+from helpers import started
+
 H = 0.1
 N = 4000
 P = NavigationParams()
 
 
 # -- sensors --------------------------------------------------------------------------
+@pytest.mark.unit
 def test_dvl_bottom_and_water_track_statistics():
     nu = np.array([2.0, 0.1, -0.05, 0.0, 0.0, 0.0])
     eta = np.array([0.0, 0.0, 10.0, 0.05, -0.1, 0.7])
@@ -49,6 +51,7 @@ def test_dvl_bottom_and_water_track_statistics():
     np.testing.assert_allclose(wt.std(0), P.dvl_water_noise, rtol=0.05)
 
 
+@pytest.mark.unit
 def test_ahrs_statistics():
     nu = np.array([2.0, 0.0, 0.0, 0.01, -0.02, 0.03])
     eta = np.array([0.0, 0.0, 10.0, 0.05, -0.1, 3.1])      # heading near +-pi: wrapped
@@ -62,6 +65,7 @@ def test_ahrs_statistics():
     assert np.all(np.abs(out[:, 2]) <= math.pi)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("sensor", ["usbl", "camera"])
 def test_ranging_noise_grows_with_range(sensor):
     spec = P.usbl() if sensor == "usbl" else P.camera()
@@ -79,6 +83,7 @@ def test_ranging_noise_grows_with_range(sensor):
     np.testing.assert_allclose(spreads[10.0][1:] / spreads[2.0][1:], 5.0, rtol=0.08)
 
 
+@pytest.mark.unit
 def test_a_debiased_far_fix_is_not_short():
     """A USBL fix 300 m ahead falls short on average by r s^2 (9 cm for 1 deg of bearing
     noise), which its 0.1 m range noise does not hide over many fixes; debiased, its mean is
@@ -96,6 +101,7 @@ def test_a_debiased_far_fix_is_not_short():
     np.testing.assert_allclose(debiased[:, 1:].mean(0), 0.0, atol=across)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("rel_body, attitude", [
     ([10.0, 0.0, 0.0], [0.0, 0.0, 0.0]),                 # the dock dead ahead, level
     ([6.0, -2.0, 1.5], [0.08, -0.15, 2.3]),              # off to one side, rolled and pitched
@@ -125,6 +131,7 @@ def test_the_attitude_noise_turns_a_fix_about_each_angle_s_own_axis(rel_body, at
         np.testing.assert_allclose(math.sqrt(cov[2, 2]), r * P.ahrs_angle_noise, rtol=1e-9)
 
 
+@pytest.mark.unit
 def test_ranging_dropouts_and_field_of_view():
     cam, usbl = P.camera(), P.usbl()
     seen = [ranging_sample([5.0, 0.0, 0.0], cam, draws(2, "camera", k, 6)[0], draws(2, "camera", k, 6)[1])
@@ -143,6 +150,7 @@ def test_ranging_dropouts_and_field_of_view():
     assert ranging_sample([5.0, 0.0, 0.0], cam, np.zeros(3), 1.0) is not None
 
 
+@pytest.mark.unit
 def test_noise_is_reproducible_from_the_seed():
     np.testing.assert_array_equal(draws(7, "lbl", 12, 3)[0], draws(7, "lbl", 12, 3)[0])
     assert not np.allclose(draws(7, "lbl", 12, 3)[0], draws(8, "lbl", 12, 3)[0])
@@ -197,6 +205,7 @@ def column(rows, name):
     return rows[:, OUT.index(name)]
 
 
+@pytest.mark.fmu
 def test_ahrs_through_the_fmu(navigation):
     """The attitude the FMU hands on is the AHRS's: its heading error has the drawn bias as
     its mean and the heading noise as its spread."""
@@ -207,6 +216,7 @@ def test_ahrs_through_the_fmu(navigation):
     assert abs(err.std() / P.ahrs_heading_noise - 1.0) < 0.07
 
 
+@pytest.mark.fmu
 def test_filter_converges_on_a_straight_run(navigation):
     """120 s on a straight line, the station 300 m ahead: velocity, current and position
     converge, and the errors stay within 3 sigma of what the filter believes."""
@@ -234,6 +244,7 @@ def test_filter_converges_on_a_straight_run(navigation):
     assert column(rows, "usbl_fixes")[-1] > 0.8 * (1 - P.usbl_dropout - P.usbl_drop_far * 0.3 ** 4) * 120
 
 
+@pytest.mark.fmu
 def test_filter_tracks_the_station_at_close_range(navigation):
     """The station 10 m ahead, pulling away at the vehicle's speed: the camera sees it, and the
     heave, its mean and the drift are estimated from the relative fixes, not read."""
@@ -252,6 +263,7 @@ def test_filter_tracks_the_station_at_close_range(navigation):
     assert column(rows, "camera_fixes")[-1] > 0.8 * (1 - P.camera_dropout) * 40 / P.camera_period
 
 
+@pytest.mark.fmu
 def test_told_the_swell_the_water_filter_follows_its_orbital_velocity(navigation):
     """A 0.5 m, 8 s swell travelling toward 060 deg (0.26 m/s of orbital velocity at 10 m) over
     the straight run's current: told the swell's period and direction (a sea-state report), the
@@ -285,6 +297,7 @@ def test_told_the_swell_the_water_filter_follows_its_orbital_velocity(navigation
     assert errors[False][0] > 2 * errors[True][0] and errors[False][1] > 2 * errors[True][1], errors
 
 
+@pytest.mark.fmu
 def test_a_docking_start_has_the_swell_a_homing_leaves(navigation):
     """A docking start in the swell of the test above, told the mean water velocity and the
     swell's phase within 2 cm/s (what a homing's filter leaves): over the first 2 s the water's
@@ -317,6 +330,7 @@ def test_a_docking_start_has_the_swell_a_homing_leaves(navigation):
     assert err[0.0] > 2 * err[0.02] and err[0.0] > 0.3 * rate, (err, rate)
 
 
+@pytest.mark.unit
 def test_the_swell_prior_believes_the_water_at_the_vehicle_as_well_as_it_knows_it():
     """The docking start's water prior: the mean within 2 cm/s and the orbital state the
     water-track sample less that mean, so the two errors cancel in their sum, the water's
@@ -342,6 +356,7 @@ def test_the_swell_prior_believes_the_water_at_the_vehicle_as_well_as_it_knows_i
     assert abs(float(np.mean(err))) < 4 * float(np.std(err)) / math.sqrt(err.size)
 
 
+@pytest.mark.fmu
 @pytest.mark.parametrize("z_mean, expected_error", [(10.0, 0.0), (0.0, 0.45)])
 def test_the_heave_prior_holds_the_excursion_within_its_spread(navigation, z_mean, expected_error):
     """A docking start at the crest of a 0.45 m heave, with what a homing leaves (the heave known
@@ -361,6 +376,7 @@ def test_the_heave_prior_holds_the_excursion_within_its_spread(navigation, z_mea
     assert abs(err - expected_error) < 3 * 0.1, err
 
 
+@pytest.mark.fmu
 def test_perfect_passes_the_truth(navigation):
     inst = navigation(perfect=True)
     rows = fly(inst, straight_run, 50, [navigated(n) for n in NAVIGATED])
@@ -368,6 +384,7 @@ def test_perfect_passes_the_truth(navigation):
     np.testing.assert_array_equal(rows, truth)
 
 
+@pytest.mark.fmu
 def test_same_seed_same_noise_other_seed_other_noise(navigation):
     names = [navigated(n) for n in RIGID_BODY_STATES + LAUNCHER]
     a = fly(navigation(seed=11), straight_run, 100, names)
@@ -377,6 +394,7 @@ def test_same_seed_same_noise_other_seed_other_noise(navigation):
     assert np.abs(a - c).max() > 1e-3
 
 
+@pytest.mark.fmu
 def test_restored_state_repeats_the_estimates(navigation):
     """Save mid-run (with samples in flight: LBL fixes are 1 s late), step on, restore, step
     again: the same estimates, bit for bit, also through the serialised form."""
@@ -398,6 +416,7 @@ def test_restored_state_repeats_the_estimates(navigation):
     np.testing.assert_array_equal(on(), first)
 
 
+@pytest.mark.fmu
 @pytest.mark.parametrize("figure,value,named", [("lbl_period", 0.0, "lbl_period"),
                                                 ("lbl_latency", 5.0, "lbl_latency"),
                                                 ("usbl_max_range", 5000.0, "usbl_latency")])
@@ -423,7 +442,7 @@ def run(built, name, **parameters):
     return simulate(read_ssp(built[name]), SimulationSettings(parameters=parameters))
 
 
-@pytest.mark.slow
+@pytest.mark.scenario
 def test_perfect_navigation_is_the_truth_feed(built):
     """With perfect = true the navigated docking is the docking without a Navigation FMU, step
     for step: the master resolves the navigation's direct feed-through."""
@@ -434,7 +453,7 @@ def test_perfect_navigation_is_the_truth_feed(built):
         np.testing.assert_array_equal(perfect[name], direct[name])
 
 
-@pytest.mark.slow
+@pytest.mark.scenario
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_navigated_docking_is_captured(built, seed):
     """Docking on the sensors: the station captures the vehicle (its judgement, from the
@@ -450,7 +469,7 @@ def test_navigated_docking_is_captured(built, seed):
     assert rel_err <= 3.0 * res["navigation.relative_sigma"][i]
 
 
-@pytest.mark.slow
+@pytest.mark.scenario
 def test_navigated_homing_replans_at_lbl_fixes_and_docks(built):
     res = run(built, "homing-docking-nav")
     homing = res["controller.phase"] == 1
@@ -462,14 +481,14 @@ def test_navigated_homing_replans_at_lbl_fixes_and_docks(built):
     assert res["launcher.captured"][-1]
 
 
-@pytest.mark.slow
+@pytest.mark.scenario
 def test_navigated_lane_change(built):
     """The lane change on the sensors: the controller holds its own estimate on the line
     within 15 cm from 40 s (each 1 m LBL fix steps the estimate), and the true error stays
     within 3 sigma of the navigation's belief; depth, from the pressure cell, within 20 cm."""
     res = run(built, "lane-change-nav")
     late = res["time"] >= 40.0
-    # no launcher, no station: LBL only (its unwired inputs once put a transponder at the origin)
+    # no launcher, no station: LBL only (its unwired inputs would put a transponder at the origin)
     assert res["navigation.usbl_fixes"][-1] == 0 and res["navigation.camera_fixes"][-1] == 0
     assert res["navigation.lbl_fixes"][-1] >= 15
     assert np.abs(res["navigation.Y_nav"][late] - 2.0).max() < 0.15
@@ -480,6 +499,7 @@ def test_navigated_lane_change(built):
 
 
 # -- the floor: what no filter on these figures can beat ---------------------------------------
+@pytest.mark.unit
 def test_the_floor_of_fixes_alone_is_their_mean():
     """Without velocity errors the floor is the mean of the fixes so far: 1 m fixes at 0, 5,
     ..., 80 s, 17 of them, leave 1/sqrt(17) m."""
@@ -495,6 +515,7 @@ def test_the_floor_of_fixes_alone_is_their_mean():
 PRECISE = {"lbl_noise": 0.05, "lbl_period": 1.0}     # a centimetre-grade LBL
 
 
+@pytest.mark.fmu
 @pytest.mark.parametrize("bias_prior, finds_bias", [(P.ahrs_heading_bias, True), (0.0, False)])
 def test_with_precise_fixes_the_filter_finds_the_compass_bias_and_reaches_the_floor(
         navigation, bias_prior, finds_bias):
@@ -532,6 +553,7 @@ def test_with_precise_fixes_the_filter_finds_the_compass_bias_and_reaches_the_fl
         assert rms > 3.0 * floor, (rms, floor)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("bias_known", [True, False])
 def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
     """The relative fixes' compass-bias column, on noise-free sensors: the vehicle holds still
@@ -543,7 +565,7 @@ def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
     from b_hat = 0 (prior 0.5 degree), the fixes alone must find b (a wrong sign in the
     column drives b_hat to -b).  Checked on the estimator itself: the
     bias estimate is not an FMU output."""
-    from auvdock_navigation.estimator import _B, Navigator, Truth
+    from auvdock_navigation.estimator import COMPASS_BIAS, Navigator, Truth
     quiet = dict(dvl_noise=0.0, dvl_water_noise=0.0, dvl_bias=0.0, ahrs_angle_noise=0.0,
                  ahrs_angle_bias=0.0, ahrs_heading_noise=0.0, ahrs_rate_noise=0.0, ahrs_rate_bias=0.0,
                  imu_accel_noise=0.0, imu_accel_bias=0.0, depth_noise=0.0, depth_bias=0.0,
@@ -557,7 +579,7 @@ def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
         nav = Navigator(NavigationParams(**quiet), seed=seed, truth=truth)
         bias = float(nav.bias["ahrs"][2])
         assert abs(bias) > math.radians(0.05), bias     # a bias worth finding
-        nav.x[_B] = bias if bias_known else 0.0
+        nav.x[COMPASS_BIAS] = bias if bias_known else 0.0
         for k in range(30):
             nav.measure(k * H, truth)
             nav.propagate(H)
@@ -568,9 +590,10 @@ def test_relative_fixes_are_turned_by_the_estimated_compass_bias(bias_known):
         assert np.abs(nav.x[0:3] - eta[0:3]).max() < 5e-3, (seed, nav.x[0:3])
         # the priors' millimetres at 10 m are 0.008 degree of bearing (1 sigma), which the bias
         # may take; a wrong sign would leave it 2 |b| > 0.1 degree off
-        assert abs(nav.x[_B] - bias) < math.radians(0.03), (seed, nav.x[_B], bias)
+        assert abs(nav.x[COMPASS_BIAS] - bias) < math.radians(0.03), (seed, nav.x[COMPASS_BIAS], bias)
 
 
+@pytest.mark.unit
 @pytest.mark.parametrize("station", [True, False])
 def test_relative_fixes_only_where_a_station_is(station):
     """10 m from a station for 3 s: with ``station`` the transponder (1 s) and the camera
@@ -589,7 +612,7 @@ def test_relative_fixes_only_where_a_station_is(station):
         assert nav.counts["usbl"] == 0 and nav.counts["camera"] == 0, nav.counts
 
 
-@pytest.mark.slow
+@pytest.mark.scenario
 def test_navigated_lane_change_on_centimetre_sensors(built):
     """The lane change on a centimetre-grade LBL (5 cm each second), a quartz depth cell (1 cm
     bias) and the compass bias estimated: the estimate's cross-track error from 40 s stays

@@ -20,10 +20,12 @@ def variables(fmu):
     return {v.name: (v.causality, v.type) for v in md.modelVariables}
 
 
+@pytest.mark.fmu
 def test_pid_fmu_validates(built):
     assert validate_fmu(str(built["PidController"])) == []
 
 
+@pytest.mark.fmu
 def test_same_interface_as_the_smc(built):
     """An SSP swaps one autopilot for the other by the component's source alone: every input,
     output and guidance parameter of the one is in the other, with its type."""
@@ -36,6 +38,7 @@ def test_same_interface_as_the_smc(built):
         assert pid[name] == smc[name]
 
 
+@pytest.mark.fmu
 def test_both_autopilots_carry_one_guidance(built):
     """The guidance package is the same bytes in both FMUs (one build), as auvdock_fmu_base is."""
     def files(fmu):
@@ -47,6 +50,7 @@ def test_both_autopilots_carry_one_guidance(built):
     assert not any("auvdock_smc" in n for n in files(built["PidController"]))
 
 
+@pytest.mark.unit
 def test_gains_come_from_the_design_model_and_close_a_stable_loop():
     from auvdock.pid_design import defaults_match_the_procedure, pid_loop_margins
     ok, table = defaults_match_the_procedure(rel=0.01)
@@ -65,6 +69,7 @@ def lane_change(built):
     return res, SCENARIOS["lane-change-pid"].metrics(res, s)
 
 
+@pytest.mark.scenario
 def test_pid_lane_change(lane_change):
     """The paper's lane change by the baseline: settled within 10 cm of the line from 40 s
     (measured 4.9 cm across, 1.4 cm in depth; the SMC: microns), overshoot under 10 %."""
@@ -77,7 +82,7 @@ def test_pid_lane_change(lane_change):
         assert np.all(np.abs(res[f"controller.{c}"]) <= FIN_MAX + 1e-12)
 
 
-@pytest.mark.slow
+@pytest.mark.scenario
 @pytest.mark.parametrize("name,current", [("docking-pid", 0.2), ("docking-pid", 0.1),
                                           ("homing-docking-pid", 0.2), ("docking-retry-pid", 0.2)])
 def test_pid_docks(built, name, current):

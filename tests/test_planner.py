@@ -15,15 +15,17 @@ from auvdock_guidance.dubins import DubinsPath, dubins_shortest
 from auvdock_guidance.homing_path import (
     HomingPathPlanner,
     PlannerSettings,
-    _bounds,
-    _matched_start,
-    _Problem,
+    SplineProblem,
     dubins_bound,
+    matched_start,
     plan_homing_path,
     segment_curvature,
     unit_vector,
+    variable_bounds,
 )
 from auvdock_guidance.resumable_slsqp import SLICEABLE, ResumableSLSQP
+
+pytestmark = pytest.mark.unit
 
 RHO, CLIMB = 6.0, math.radians(15.0)
 P0, T0 = np.array([0.0, 0.0, 10.0]), np.array([1.0, 0.0, 0.0])
@@ -35,8 +37,8 @@ def problem_at(goal, dz=0.0):
     x, y, h = goal
     p1, t1 = np.array([x, y, 10.0 + dz]), unit_vector(math.radians(h))
     scale = max(float(np.linalg.norm(p1 - P0)), dubins_bound(P0, T0, p1, t1, RHO))
-    n, x0 = _matched_start(P0, T0, p1, t1, RHO, scale)
-    return _Problem(P0, T0, p1, t1, n, RHO, 0.2, CLIMB, scale, 17), x0
+    n, x0 = matched_start(P0, T0, p1, t1, RHO, scale)
+    return SplineProblem(P0, T0, p1, t1, n, RHO, 0.2, CLIMB, scale, 17), x0
 
 
 @pytest.mark.parametrize("goal", [(60, 5, 10), (30, 30, 90), (-40, 20, 150), (15, 0, 180)])
@@ -61,7 +63,7 @@ def test_closed_form_derivatives_match_finite_differences(goal):
 def test_resumable_slsqp_is_scipys_slsqp_bit_for_bit(goal):
     """Paused every iteration or every three, pickled half-way: the same iterates as minimize()."""
     prob, x0 = problem_at(goal)
-    bounds = _bounds(prob.n_seg, CLIMB)
+    bounds = variable_bounds(prob.n_seg, CLIMB)
     ref = minimize(prob.objective, x0, jac=prob.gradient, method="SLSQP", bounds=bounds,
                    constraints=[{"type": "ineq", "fun": prob.constraints, "jac": prob.jacobian}],
                    options={"maxiter": 30, "ftol": 3e-7})
@@ -129,7 +131,7 @@ def test_without_the_sliceable_core_a_solve_is_done_whole(monkeypatch):
     import auvdock_guidance.resumable_slsqp as rs
     goal = POSES[3]
     prob, x0 = problem_at(goal)
-    bounds = _bounds(prob.n_seg, CLIMB)
+    bounds = variable_bounds(prob.n_seg, CLIMB)
     ref = minimize(prob.objective, x0, jac=prob.gradient, method="SLSQP", bounds=bounds,
                    constraints=[{"type": "ineq", "fun": prob.constraints, "jac": prob.jacobian}],
                    options={"maxiter": 30, "ftol": 3e-7})

@@ -5,6 +5,8 @@ import pytest
 
 from auvdock.fmu_instance import FMICallException
 
+pytestmark = pytest.mark.fmu
+
 DISCARD, FATAL = 2, 4
 
 

@@ -15,6 +15,8 @@ from auvdock.ssp import read_ssp
 from auvdock_fmu_base.signals import RIGID_BODY_STATES
 from auvdock_plant.trim import trim_straight_level
 
+pytestmark = pytest.mark.fmu
+
 STATES = RIGID_BODY_STATES
 
 
@@ -156,7 +158,7 @@ def test_unadjusted_coefficient_set(built, turns):
 
 def _rudder_reversal(built, coefficient_set, deg=30.0, hold=15.0, h=0.1, **plant):
     """Yaw rate [rad/s] after ``hold`` s at +deg rudder, and after ``hold`` s more at -deg (and u)."""
-    from conftest import started, stepped
+    from helpers import started, stepped
     params, _ = trim_params(20.0)
     params = {k: v for k, v in params.items() if not k.endswith("_cmd")}
     inst = started(built["AuvPlant"], "plant", {**params, "Z_0": 20.0, "coefficient_set": coefficient_set,
@@ -234,7 +236,7 @@ def test_a_neutral_hull_moves_with_the_water_of_a_wave(built):
     only the water velocity (its rate left at 0: Fossen's constant-current form) the hull
     would barely move and the water would flow past it at nearly its full speed.
     """
-    from conftest import started, stepped
+    from helpers import started, stepped
     A, T, h = 0.2, 7.0, 0.1
     w = 2 * math.pi / T
     times = np.arange(0.0, 2 * T, h)

@@ -17,6 +17,8 @@ from auvdock_plant.parameters import REMUS100
 from auvdock_plant.rigid_body import coriolis_forces, coriolis_matrix, restoring_forces
 from auvdock_plant.trim import trim_straight_level
 
+pytestmark = pytest.mark.unit
+
 RNG = np.random.default_rng(20261213)
 MODEL = PlantModel.from_parameters()
 
@@ -179,8 +181,8 @@ def test_uncertainty_scales_the_right_groups():
 
 
 def test_trim_at_speed_solves_over_the_whole_docking_speed_range():
-    """Every speed a campaign may start at trims (u = 2.067 m/s once sent the solver to a
-    vertical hull and raised): the residual is at round-off and the trim is level flight."""
+    """Every speed a campaign may start at trims (at u = 2.067 m/s a solver started badly finds
+    a vertical hull and raises): the residual is at round-off and the trim is level flight."""
     from auvdock_plant.trim import trim_at_speed
     for u in np.linspace(1.5, 2.5, 41).tolist() + [2.067012141890645]:
         t = trim_at_speed(u)

@@ -9,12 +9,13 @@ heading.  The same draws are flown with pursuit on (the default, 8 s) and off.
 """
 import math
 
-from conftest import docking_campaign_pair
 import numpy as np
 import pytest
 
 from auvdock_guidance.geometry import LauncherState, Situation, axis_reference, terminal_pursuit
 from auvdock_guidance.parameters import GuidanceParams
+
+from helpers import docking_campaign_pair
 
 SPEC = """
 [campaign]
@@ -42,6 +43,7 @@ def _first_misses(rows):
     return np.array([r["first_nose_miss"] for r in rows], float)
 
 
+@pytest.mark.scenario
 def test_pursuit_brings_far_off_axis_starts_into_paper_grade(pursuit_runs):
     on, off = pursuit_runs[True], pursuit_runs[False]
     assert not any(r["error"] for r in on + off)
@@ -55,6 +57,7 @@ def test_pursuit_brings_far_off_axis_starts_into_paper_grade(pursuit_runs):
     assert np.median(m_off) >= 2.0 * np.median(m_on), (m_on, m_off)
 
 
+@pytest.mark.unit
 def test_pursuit_blends_the_reference_toward_the_line_of_sight():
     """Hand-made geometry: the docking point 10 m north on a still, level station, the CB 0.3 m
     east of the axis, 2 s to go.  At w = 1 - t_go / T the reference line's cross-track error

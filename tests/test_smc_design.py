@@ -25,6 +25,7 @@ def report():
     return sliding_mode_report()
 
 
+@pytest.mark.unit
 def test_regular_form_of_random_systems():
     """T_r orthogonal, T_r B = [0; B2], and the blocks reassemble T_r A T_r^T (eqs. 3.5-3.7)."""
     for n, m in ((3, 1), (4, 1), (5, 2)):
@@ -36,6 +37,7 @@ def test_regular_form_of_random_systems():
         assert abs(np.linalg.det(B2)) > 1e-9
 
 
+@pytest.mark.unit
 def test_surface_places_the_sliding_poles():
     A, B = RNG.normal(size=(4, 4)), RNG.normal(size=(4, 1))
     d = sliding_surface(A, B, (-0.5, -1.0, -2.0), rate_index=0)
@@ -55,6 +57,7 @@ def _step(y, **flags):
     return c.update(y, LineReference(2.0, 0.0, 10.0), 0.1)
 
 
+@pytest.mark.unit
 def test_after_a_go_around_the_steer_mode_slides_on_the_retry_poles(ctrl):
     """The surface a missed approach switches to places SmcGains.retry_steer_poles; the
     first approach's surface stays on the steer poles, and the other modes do not change."""
@@ -70,6 +73,7 @@ def test_after_a_go_around_the_steer_mode_slides_on_the_retry_poles(ctrl):
     assert all(s1[m] == pytest.approx(s2[m]) for m in ("surge", "dive", "roll"))
 
 
+@pytest.mark.unit
 def test_on_an_axis_approach_the_dive_mode_slides_on_the_approach_gains(ctrl):
     """The approach surface places SmcGains.approach_dive's poles (faster: the swell), with its
     own switching gain; only the dive mode changes, only while axis_approach is set, and not
@@ -89,6 +93,7 @@ def test_on_an_axis_approach_the_dive_mode_slides_on_the_approach_gains(ctrl):
     assert s3["dive"] == pytest.approx(s1["dive"])
 
 
+@pytest.mark.unit
 def test_each_approach_gathers_its_own_integral_states():
     """The integral states hold the steady error of the flight they were gathered on.  Near
     its line (inside e_int) a controller 5 cm off in Y and Z integrates; when the host starts
@@ -110,6 +115,7 @@ def test_each_approach_gathers_its_own_integral_states():
     assert c.integrals["steer"] == pytest.approx(0.01)
 
 
+@pytest.mark.unit
 def test_python_control_linearisation_matches_the_controllers(ctrl):
     sys_full, _ = linearize_design(ctrl.model, DEFAULT_GAINS.u_design)
     # two finite-difference schemes with different steps: they agree to O(step)
@@ -117,6 +123,7 @@ def test_python_control_linearisation_matches_the_controllers(ctrl):
     np.testing.assert_allclose(np.asarray(sys_full.B), ctrl.B, atol=1e-4)
 
 
+@pytest.mark.unit
 def test_control_law_equals_eq_3_11_in_regular_form(ctrl):
     """(S B)^-1 (S x_dot_known) in original coordinates equals eq. 3.11's pieces in T_r coordinates."""
     for mode in MODES[1:3]:
@@ -138,6 +145,7 @@ def test_control_law_equals_eq_3_11_in_regular_form(ctrl):
         np.testing.assert_allclose(u_eq_paper, u_eq_here, rtol=1e-9, atol=1e-12)
 
 
+@pytest.mark.scenario
 def test_report_passes_for_shipped_gains(report):
     assert report["passed"]
     assert set(report["modes"]) == {"surge", "dive", "steer", "roll", "steer_after_go_around",
@@ -152,6 +160,7 @@ def test_report_passes_for_shipped_gains(report):
     assert report["implemented_loop_spectral_radius"] < 0.99
 
 
+@pytest.mark.unit
 def test_lyapunov_bound_is_a_solution():
     A = np.array([[-0.4, 0.1], [0.0, -0.3]])
     eta, P = lyapunov_bound(A)
@@ -159,6 +168,7 @@ def test_lyapunov_bound_is_a_solution():
     assert 0 < eta < 0.4
 
 
+@pytest.mark.scenario
 def test_report_fails_for_an_unstable_surface():
     bad = replace(DEFAULT_GAINS, dive=replace(DEFAULT_GAINS.dive, poles=(0.2, -0.4, -0.45)))
     rep = sliding_mode_report(bad)
@@ -167,6 +177,7 @@ def test_report_fails_for_an_unstable_surface():
     assert rep["modes"]["steer"]["checks"]["sliding_stable"]
 
 
+@pytest.mark.scenario
 def test_analyse_cli_exit_codes(tmp_path):
     ok = subprocess.run([sys.executable, "-m", "auvdock", "analyse", "--out", str(tmp_path / "r.json")],
                         capture_output=True, text=True)
@@ -176,6 +187,7 @@ def test_analyse_cli_exit_codes(tmp_path):
     assert bad.returncode == 1 and "FAILED" in bad.stdout
 
 
+@pytest.mark.unit
 def test_model_error_estimate_converges_on_a_constant_error():
     """nu evolves with the model's rate plus a constant error d0; the estimate reaches d0
     within 1 % after ten time constants (a first-order low-pass of the exact difference)."""
@@ -196,6 +208,7 @@ def test_model_error_estimate_converges_on_a_constant_error():
     assert np.all(np.abs(est.d) <= est.bound + 1e-12)
 
 
+@pytest.mark.unit
 def test_fin_commands_stay_within_the_stall_of_the_local_flow(ctrl):
     """The rudder bounds are the rudder's local flow angle +- (stall + margin), clipped at
     +-30 deg; the stern planes' likewise from theirs (flow angles at the fin post)."""

@@ -54,11 +54,13 @@ def problems(schemas, files):
     return found
 
 
+@pytest.mark.unit
 def test_vendored_schemas_are_the_ssp_1_0_1_files():
     for name, digest in V1_0_1_SHA256.items():
         assert hashlib.sha256((SCHEMAS / name).read_bytes()).hexdigest() == digest, name
 
 
+@pytest.mark.fmu
 def test_every_built_ssp_is_schema_valid(schemas, archives):
     # every scenario, turning-circle (a single component, no connections) among them
     assert "turning-circle.ssp" in archives and len(archives) >= 14
@@ -67,6 +69,7 @@ def test_every_built_ssp_is_schema_valid(schemas, archives):
         assert problems(schemas, files) == [], ssp
 
 
+@pytest.mark.fmu
 def test_the_schema_refuses_an_empty_connections_element(schemas, archives):
     """The validation can fail: an empty ssd:Connections is what the schema forbids."""
     files = dict(archives["turning-circle.ssp"])
@@ -85,6 +88,7 @@ def openmodelica_information(parent):
     return info
 
 
+@pytest.mark.fmu
 def test_omsimulator_annotations_and_names_are_in_every_ssp(archives):
     """OMSimulator's command line makes the root system from a FixedStepMaster annotation, its
     last child, reads its result settings from one on the DefaultExperiment, and accepts only
@@ -101,6 +105,7 @@ def test_omsimulator_annotations_and_names_are_in_every_ssp(archives):
                                "bufferSize": "10", "signalFilter": ".*"}, ssp
 
 
+@pytest.mark.fmu
 def test_every_parameter_file_names_the_one_parameter_set(archives):
     """ecos applies the bindings of one named set: all of them must carry PARAMETER_SET."""
     for ssp, files in archives.items():
@@ -109,6 +114,7 @@ def test_every_parameter_file_names_the_one_parameter_set(archives):
         assert {s.get("name") for s in sets} == {PARAMETER_SET}, ssp
 
 
+@pytest.mark.fmu
 def test_a_written_system_reads_back_with_its_step_and_without_connections(built, tmp_path):
     comp = Component("plant", "resources/AuvPlant.fmu", {"X_0": ("parameter", "Real")}, {"X_0": 1.5})
     path = write_ssp(System("one-plant", [comp], [], 0.0, 2.0, step_size=0.05), tmp_path / "one-plant.ssp",
@@ -118,6 +124,7 @@ def test_a_written_system_reads_back_with_its_step_and_without_connections(built
     assert system.component("plant").parameters == {"X_0": 1.5}
 
 
+@pytest.mark.unit
 def test_system_names_become_identifiers_or_are_refused():
     assert identifier("homing-docking-nav-pid") == "homing_docking_nav_pid"
     with pytest.raises(SspError, match="start with a letter"):

@@ -30,6 +30,8 @@ from auvdock_fmu_base.state_codec import (
     snapshot,
 )
 
+pytestmark = pytest.mark.unit
+
 _HEAD = struct.Struct("<8sHI")
 
 

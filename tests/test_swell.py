@@ -7,9 +7,12 @@ gives the ground velocity out of its rate references, and the nose's offset
 across the axis follows the water's velocity; without it both are left to the
 feedback.  Each run is a docking start 10 m in front, judged by the launcher.
 """
-from conftest import docking_campaign_pair
 import numpy as np
 import pytest
+
+from helpers import docking_campaign_pair
+
+pytestmark = pytest.mark.scenario
 
 SPEC = """
 [campaign]

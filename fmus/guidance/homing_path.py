@@ -61,7 +61,8 @@ from .resumable_slsqp import ResumableSLSQP
 
 __all__ = ["hermite_coefficients", "segment_curvature", "segment_length", "CubicPath",
            "path_with_tangent_lengths", "plan_homing_path", "unit_vector", "dubins_bound",
-           "feasible_fallback", "dubins_pieces", "PlannerSettings", "HomingPathPlanner", "Path"]
+           "feasible_fallback", "dubins_pieces", "PlannerSettings", "HomingPathPlanner", "Path",
+           "SplineProblem", "matched_start", "variable_bounds"]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(24)
 _GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W       # on [0, 1]
@@ -235,7 +236,7 @@ OBJECTIVE_WEIGHT = 0.03
 
 
 @dataclass(init=False, eq=False)
-class _Problem:
+class SplineProblem:
     """Objective, constraints and their Jacobians for a chain of cubic segments.
 
     Decision variables, lengths scaled by ``scale`` (the larger of the chord
@@ -528,7 +529,8 @@ def _dubins_starts(p0, t0, p1, t1, rho, n_seg, scale):
     return starts
 
 
-def _matched_start(p0, t0, p1, t1, rho, scale):
+def matched_start(p0: np.ndarray, t0: np.ndarray, p1: np.ndarray, t1: np.ndarray, rho: float,
+                  scale: float) -> tuple[int, np.ndarray]:
     """A cubic per piece of the Dubins path (:func:`dubins_pieces`): (segments, start x).
 
     The waypoints sit where the pieces meet, with the Dubins heading and the
@@ -563,9 +565,12 @@ def _best_start(problem, starts):
     return max(starts, key=key)
 
 
-def _bounds(n_seg, max_climb):
-    # magnitudes (in units of the scale) only kept positive: the speed constraint,
-    # relative to each segment's chord, is what keeps them from a cusp
+def variable_bounds(n_seg: int, max_climb: float) -> list:
+    """SLSQP's (low, high) bounds of each decision variable of :class:`SplineProblem` [scale, rad].
+
+    The magnitudes (in units of the scale) are only kept positive: the speed constraint,
+    relative to each segment's chord, is what keeps them from a cusp.
+    """
     mag = (1e-3, 4.0)
     waypoint = [mag, mag] + [(-4.0, 4.0)] * 3 + [(None, None), (-max_climb, max_climb)]
     return [mag, mag] + waypoint * (n_seg - 1)
@@ -644,7 +649,7 @@ class HomingPathPlanner:
     result: Optional[Path]         # the path, once planned
     slices: Annotated[int, Count(0)]
     evaluations: Annotated[int, Count(0)]
-    _problem: Optional[_Problem]   # the candidate being solved; None: between candidates
+    _problem: Optional[SplineProblem]   # the candidate being solved; None: between candidates
     _solver: Optional[ResumableSLSQP]
     _start_path: Optional[CubicPath]   # the candidate's start, a feasible answer should SQP not improve it
     _exchanges: Annotated[int, Count(0, 100)]
@@ -684,7 +689,7 @@ class HomingPathPlanner:
             problem = self._problem
             problem.reattach(self.p0, self.t0, self.p1, self.t1, settings.rho, settings.min_speed,
                              settings.max_climb, self.scale)
-            self._bounds = _bounds(problem.n_seg, settings.max_climb)
+            self._bounds = variable_bounds(problem.n_seg, settings.max_climb)
             nx, m = 2 + 7 * (problem.n_seg - 1), 3 * problem.n_seg * len(problem.tau)
             solver = self._solver
             if len(solver.x0) != nx or (solver.iterate is not None and solver.iterate.C.shape[0] != m):
@@ -736,20 +741,20 @@ class HomingPathPlanner:
             if isinstance(spec, tuple):
                 n_seg, starts = spec[1], None
             elif spec == "dubins":
-                n_seg, x = _matched_start(self.p0, self.t0, self.p1, self.t1, st.rho, self.scale)
+                n_seg, x = matched_start(self.p0, self.t0, self.p1, self.t1, st.rho, self.scale)
                 starts = [x]
             else:
                 n_seg, starts = int(spec), None
             if n_seg in self.tried:
                 continue
             self.tried.add(n_seg)
-            problem = _Problem(self.p0, self.t0, self.p1, self.t1, n_seg, st.rho, st.min_speed,
+            problem = SplineProblem(self.p0, self.t0, self.p1, self.t1, n_seg, st.rho, st.min_speed,
                                st.max_climb, self.scale, st.samples)
             if isinstance(spec, tuple):
                 starts = [problem.scaled(self.warm.x)]
             elif starts is None:
                 starts = _dubins_starts(self.p0, self.t0, self.p1, self.t1, st.rho, n_seg, self.scale)
-            self._bounds = _bounds(n_seg, st.max_climb)
+            self._bounds = variable_bounds(n_seg, st.max_climb)
             lo = [v if v is not None else -np.inf for v, _ in self._bounds]
             hi = [v if v is not None else np.inf for _, v in self._bounds]
             x0 = _best_start(problem, [np.clip(x, lo, hi) for x in starts])

@@ -69,7 +69,7 @@ from .sensors import (
     ranging_sample,
 )
 
-__all__ = ["Truth", "Navigator", "NavigatorState", "HISTORY"]
+__all__ = ["Truth", "Navigator", "NavigatorState", "HISTORY", "N", "COMPASS_BIAS"]
 
 HISTORY = MAX_DELAY         # [s] of past estimates kept for delayed measurements
 _GATE = 25.0                # innovation gate, squared Mahalanobis distance (5 sigma)
@@ -107,7 +107,7 @@ _G = 9.81                   # [m/s^2], deep-water dispersion omega^2 = g k
 # error 1.25 times the floor
 _Q_POSITION = 1e-4
 N = 11                      # the EKF's states
-_B = 10                     # the compass bias's state (estimated where compass_bias_prior > 0)
+COMPASS_BIAS = 10           # the compass bias's state (estimated where compass_bias_prior > 0)
 _Q_COMPASS = 1e-9           # its random walk [rad^2/s]: a deviation that changes with heading
 _Q_DRIFT = 2.5e-5           # the station's drift velocity random walk [(m/s)^2/s]
 _Q_STATION = 1e-6           # the station's position, mean depth and heave random walks [m^2/s]
@@ -295,7 +295,7 @@ class Navigator:
         self.P[0:10, 0:10] = np.diag(np.square(np.maximum(sig, 1e-3)))
         # no prior, no estimate: the bias's row and column stay 0, and the filter is exact
         # as without the state
-        self.P[_B, _B] = p.compass_bias_prior ** 2
+        self.P[COMPASS_BIAS, COMPASS_BIAS] = p.compass_bias_prior ** 2
         self.P[3:6, 3:6] += self.P[0:3, 0:3]
         self.P[0:3, 3:6] = self.P[3:6, 0:3] = self.P[0:3, 0:3]
         # the mean depth is the present depth less the excursion: it carries the excursion's error
@@ -471,7 +471,7 @@ class Navigator:
             xi = xi.copy()
             xi[0:3] += dx[0:3]
             xi[3:10] += self._station_transition(ti - self.t) @ dx[3:10]
-            xi[_B] += dx[_B]
+            xi[COMPASS_BIAS] += dx[COMPASS_BIAS]
             self.history[i] = (ti, xi, ai, vi)
         return True
 
@@ -548,7 +548,8 @@ class Navigator:
             # (docs/design/navigation-filter.md).  Linearised about the predicted point too, as
             # the range term is
             angle = math.hypot(p.ahrs_angle_noise, p.ahrs_angle_bias)
-            cov = Rb @ cov @ Rb.T + attitude_turn_covariance(predicted, (att[0], att[1], att[2] - x_s[_B]),
+            heading = att[2] - x_s[COMPASS_BIAS]
+            cov = Rb @ cov @ Rb.T + attitude_turn_covariance(predicted, (att[0], att[1], heading),
                                                              angle, p.ahrs_heading_noise)
             y = Rb @ fix
             H = np.zeros((3, N))
@@ -559,8 +560,8 @@ class Navigator:
             # y = d + (b - b_hat) J.  The update's model is linear, z = H x with the column J
             # for b, so it is handed z = y + b_hat J (the fix turned by psi_m alone, to first
             # order): handing it y would count b_hat twice, 5 cm at 10 m for a 0.5 deg bias
-            H[0, _B], H[1, _B] = -y[1], y[0]
-            z = y + H[:, _B] * self._at(t_s)[0][_B]
+            H[0, COMPASS_BIAS], H[1, COMPASS_BIAS] = -y[1], y[0]
+            z = y + H[:, COMPASS_BIAS] * self._at(t_s)[0][COMPASS_BIAS]
             if self._joint_update(z, H, cov + np.eye(3) * 1e-6, t_s):
                 self.counts[kind] += 1
             if kind == "usbl":         # the station's heading, sent in the reply
@@ -584,7 +585,7 @@ class Navigator:
     def _rotation(self, t_s):
         """Body to NED at t_s, from the AHRS attitude then, its heading less the compass bias."""
         x_s, att = self._at(t_s)[0:2]
-        return rotation_zyx(att[0], att[1], att[2] - x_s[_B])
+        return rotation_zyx(att[0], att[1], att[2] - x_s[COMPASS_BIAS])
 
     def propagate(self, h):
         """Dead-reckon and predict every filter to t + h."""
@@ -593,7 +594,7 @@ class Navigator:
         F[3:10, 3:10] = self._station_transition(h)
         v_ned = R @ self.vel[:, 0]
         # the position turned by a compass bias b: d(R v)/d(psi) = (-v_E, v_N), psi = psi_m - b
-        F[0, _B], F[1, _B] = h * v_ned[1], -h * v_ned[0]
+        F[0, COMPASS_BIAS], F[1, COMPASS_BIAS] = h * v_ned[1], -h * v_ned[0]
         x = self.x.copy()
         x[3:10] = F[3:10, 3:10] @ self.x[3:10]
         x[0:3] += h * v_ned
@@ -637,7 +638,7 @@ class Navigator:
         out = dict(zip(("u", "v", "w"), self.vel[:, 0]))
         out.update(zip(("p", "q", "r"), a[3:6]))
         out.update(zip(("X", "Y", "Z"), x[0:3]))
-        out.update(phi=a[0], theta=a[1], psi=a[2] - x[_B])
+        out.update(phi=a[0], theta=a[1], psi=a[2] - x[COMPASS_BIAS])
         if self._omega_e is None:
             water, rate = self.cur[:, 0], self.cur[:, 1]
         else:       # the mean plus the orbital velocity; the local rate omega s (see _Q_MEAN)
