@@ -7,6 +7,7 @@ are timed in this one run, so the ratio is meaningful on a noisy machine.
 from common import compare, initial_state
 import numpy as np
 
+from auvdock_fmu_base.signals import COMMANDS, CURRENT
 from auvdock_plant.dynamics import PlantModel, state_derivative
 from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
 
@@ -14,8 +15,7 @@ from auvdock_plant.integration import DEFAULT_SUB_STEP, integrate_fixed
 def in_process(system, seconds, h=0.1):
     params = system.component("plant").parameters
     x = initial_state(system)
-    u = np.array([params.get(k, 0.0) for k in ("n_cmd", "delta_r_cmd", "delta_sp_cmd",
-                                                "delta_ss_cmd", "current_x", "current_y", "current_z")])
+    u = np.array([params.get(k, 0.0) for k in COMMANDS + CURRENT])
     model = PlantModel.from_parameters()
     for k in range(round(seconds / h)):
         x = integrate_fixed(state_derivative, k * h, x, h, DEFAULT_SUB_STEP, u, model)

@@ -47,6 +47,7 @@ from typing import Optional
 
 import numpy as np
 
+from auvdock_fmu_base.signals import ACTUATOR_STATES, COMMANDS, RIGID_BODY_STATES
 from auvdock_smc.design_model import DOFS, REGRESSOR_COLUMNS, REGRESSORS, DesignModel, ServoModel, features
 
 from .fmu_instance import FmuInstance
@@ -55,9 +56,7 @@ from .safe_io import PathLike
 __all__ = ["TrialSettings", "trial_programme", "run_trials", "run_captive_tests", "fit_design_model",
            "prediction_r2", "write_coefficients", "identify"]
 
-_STATES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi",
-           "n", "delta_r", "delta_sp", "delta_ss")
-_COMMANDS = ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd")
+_STATES = RIGID_BODY_STATES + ACTUATOR_STATES
 _DEG = math.pi / 180.0
 # the motor's slew, from its datasheet (the programme never reaches it) [rps/s]
 PROP_RATE_DATASHEET = 20.0
@@ -150,7 +149,7 @@ def run_trials(plant_fmu: PathLike, settings: TrialSettings = TrialSettings(),
             cs.append(c)
             if k == n_steps:
                 break
-            inst.set_values(dict(zip(_COMMANDS, c)), t)
+            inst.set_values(dict(zip(COMMANDS, c)), t)
             inst.call("fmi2DoStep", t, inst.fmu.doStep, currentCommunicationPoint=t,
                       communicationStepSize=h)
     finally:
@@ -194,7 +193,7 @@ def run_captive_tests(plant_fmu: PathLike, samples: int = 3000, seed: int = 1, d
             inst.call("fmi2SetupExperiment", 0.0, inst.fmu.setupExperiment, startTime=0.0)
             inst.call("fmi2EnterInitializationMode", 0.0, inst.fmu.enterInitializationMode)
             inst.set_values({f"{n}_0": v for n, v in zip(_STATES, x)}, 0.0)
-            inst.set_values({"sub_step": dt, **dict(zip(_COMMANDS, x[12:16]))}, 0.0)
+            inst.set_values({"sub_step": dt, **dict(zip(COMMANDS, x[12:16]))}, 0.0)
             inst.call("fmi2ExitInitializationMode", 0.0, inst.fmu.exitInitializationMode)
             inst.call("fmi2DoStep", 0.0, inst.fmu.doStep, currentCommunicationPoint=0.0,
                       communicationStepSize=dt)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from auvdock_fmu_base.signals import Phase
+from auvdock_fmu_base.signals import COMMANDS, Phase
 
 from .results import Results
 
@@ -81,7 +81,7 @@ def lane_change_metrics(res: Results, refs: dict, plant: str = "plant", ctrl: st
         step = target - start
         past = (res[f"{plant}.{k}"] - target) * np.sign(step)
         out[f"overshoot_{k}"] = float(max(0.0, past.max()) / abs(step)) if step else 0.0
-    for cmd in ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"):
+    for cmd in COMMANDS:
         out[f"total_variation_{cmd}"] = total_variation(res[f"{ctrl}.{cmd}"])
         out[f"max_abs_{cmd}"] = float(np.abs(res[f"{ctrl}.{cmd}"]).max())
     return out

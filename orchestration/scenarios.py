@@ -14,6 +14,8 @@ from typing import Optional
 from fmpy import read_model_description
 import numpy as np
 
+from auvdock_fmu_base.signals import COMMANDS
+
 from .build import build_fmu, package_dir
 from .osp import write_osp_config, write_osp_model_description
 from .safe_io import PathLike
@@ -54,7 +56,7 @@ _STATE_GROUPS = (("LinearVelocity", "body_velocity", ("u", "v", "w")),
                  ("AngularVelocity", "body_rates", ("p", "q", "r")),
                  ("LinearDisplacement", "position_ned", ("X", "Y", "Z")),
                  ("AngularDisplacement", "euler_angles", ("phi", "theta", "psi")))
-_COMMANDS = ("Generic", "actuator_commands", ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd"))
+_COMMANDS = ("Generic", "actuator_commands", COMMANDS)
 _CURRENT = ("LinearVelocity", "current_ned", ("current_x", "current_y", "current_z"))
 _CURRENT_RATE = ("LinearAcceleration", "current_rate_ned",
                  ("current_dot_x", "current_dot_y", "current_dot_z"))

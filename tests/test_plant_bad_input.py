@@ -4,6 +4,7 @@ import math
 import pytest
 
 from auvdock.fmu_instance import FMICallException
+from auvdock_fmu_base.signals import COMMANDS, CURRENT
 
 pytestmark = pytest.mark.fmu
 
@@ -33,8 +34,7 @@ def logged(inst):
     return " ".join(inst.new_messages())
 
 
-@pytest.mark.parametrize("name", ["n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd",
-                                  "current_x", "current_y", "current_z"])
+@pytest.mark.parametrize("name", COMMANDS + CURRENT)
 @pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
 def test_non_finite_input_is_discarded_and_named(plant_instance, name, value):
     inst = plant_instance

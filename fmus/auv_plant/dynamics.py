@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from auvdock_fmu_base.kinematics import rotation_zyx_rows
-from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
+from auvdock_fmu_base.signals import ACTUATOR_STATES, COMMANDS, CURRENT, CURRENT_RATE, RIGID_BODY_STATES
 
 from .actuators import actuator_rates
 from .hydrodynamics import body_lift, fin_forces, linear_damping_at_rest, propeller_forces, quadratic_drag
@@ -42,9 +42,7 @@ __all__ = ["STATE_NAMES", "INPUT_NAMES", "PlantModel", "KinematicSingularity",
            "generalized_forces", "state_derivative", "inputs_after"]
 
 STATE_NAMES = RIGID_BODY_STATES + ACTUATOR_STATES
-INPUT_NAMES = ("n_cmd", "delta_r_cmd", "delta_sp_cmd", "delta_ss_cmd",
-               "current_x", "current_y", "current_z",
-               "current_dot_x", "current_dot_y", "current_dot_z")
+INPUT_NAMES = COMMANDS + CURRENT + CURRENT_RATE
 
 # Euler kinematics are singular at theta = +-90 deg; stop well before.
 _MIN_COS_THETA = math.cos(math.radians(85.0))

@@ -8,13 +8,17 @@ the plant writes them, the controller and the launcher read them.
 
 from enum import IntEnum
 
-__all__ = ["RIGID_BODY_STATES", "ACTUATOR_STATES", "CURRENT", "CURRENT_RATE", "LAUNCHER",
-           "NAVIGATED", "NAV_SUFFIX", "SIGNAL_UNITS", "navigated", "Phase", "phase_legend"]
+__all__ = ["RIGID_BODY_STATES", "ACTUATOR_STATES", "COMMANDS", "COMMAND_SUFFIX", "CURRENT", "CURRENT_RATE",
+           "LAUNCHER", "NAVIGATED", "NAV_SUFFIX", "SIGNAL_UNITS", "command", "navigated", "Phase",
+           "phase_legend"]
 
 # body velocities [m/s, rad/s], NED position [m], ZYX Euler angles [rad]
 RIGID_BODY_STATES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi")
 # propeller [rps] and fins [rad], as the plant's actuators are
 ACTUATOR_STATES = ("n", "delta_r", "delta_sp", "delta_ss")
+# the autopilot's commands to those actuators, in the same order and units (the plant's inputs)
+COMMAND_SUFFIX = "_cmd"
+COMMANDS = tuple(a + COMMAND_SUFFIX for a in ACTUATOR_STATES)
 # the water velocity at the vehicle [m/s, NED] and its rate [m/s^2] (the Launcher's outputs)
 CURRENT = ("current_x", "current_y", "current_z")
 CURRENT_RATE = ("current_dot_x", "current_dot_y", "current_dot_z")
@@ -32,7 +36,13 @@ SIGNAL_UNITS = {**dict.fromkeys(("u", "v", "w"), "m/s"), **dict.fromkeys(("p", "
          **dict.fromkeys(("X", "Y", "Z"), "m"), **dict.fromkeys(("phi", "theta", "psi"), "rad"),
          **dict.fromkeys(CURRENT, "m/s"), **dict.fromkeys(CURRENT_RATE, "m/s2"),
          **dict.fromkeys(("launcher_X", "launcher_Y", "launcher_Z", "launcher_Z_mean"), "m"),
-         **dict.fromkeys(("launcher_vx", "launcher_vy", "launcher_vz"), "m/s"), "launcher_psi": "rad"}
+         **dict.fromkeys(("launcher_vx", "launcher_vy", "launcher_vz"), "m/s"), "launcher_psi": "rad",
+         **dict(zip(ACTUATOR_STATES + COMMANDS, ("1/s", "rad", "rad", "rad") * 2))}
+
+
+def command(actuator: str) -> str:
+    """The command input (the autopilot's output) that drives the plant's ``actuator``."""
+    return actuator + COMMAND_SUFFIX
 
 
 def navigated(name: str) -> str:

@@ -16,7 +16,7 @@ from pythonfmu import Fmi2Causality, Fmi2Variability
 from pythonfmu.enums import Fmi2Status
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
-from auvdock_fmu_base.signals import RIGID_BODY_STATES, SIGNAL_UNITS, phase_legend
+from auvdock_fmu_base.signals import COMMANDS, RIGID_BODY_STATES, SIGNAL_UNITS, phase_legend
 from auvdock_fmu_base.state_codec import Count, Shape, record_of
 from auvdock_guidance.guidance import DockingGuidance, GuidanceParams, LauncherState, Phase
 from auvdock_guidance.guidance_state import ApproachContext, GuidanceMemory
@@ -27,10 +27,9 @@ __all__ = ["AutopilotSlave", "MEASURED", "GUIDANCE_PARAMETERS"]
 
 IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
 MEASURED = RIGID_BODY_STATES
-_COMMANDS = (("n_cmd", "1/s", "propeller speed command [rps]"),
-             ("delta_r_cmd", "rad", "rudder command"),
-             ("delta_sp_cmd", "rad", "port stern-plane command, (delta_s + delta_rol)/2"),
-             ("delta_ss_cmd", "rad", "starboard stern-plane command, (delta_s - delta_rol)/2"))
+_COMMANDS = tuple(zip(COMMANDS, ("propeller speed command [rps]", "rudder command",
+                                   "port stern-plane command, (delta_s + delta_rol)/2",
+                                   "starboard stern-plane command, (delta_s - delta_rol)/2")))
 _MODES = {0: "setpoint tracking (lane change): line along +X at Y_ref, Z_ref, speed u_ref",
           1: "homing and docking to the launcher (inputs launcher_*)"}
 _LAUNCHER = (("launcher_X", "m"), ("launcher_Y", "m"), ("launcher_Z", "m"), ("launcher_vx", "m/s"),
@@ -103,9 +102,9 @@ class AutopilotSlave(CheckedSlave):
                           description="surge speed reference")
         self.add_variable("Y_ref", causality=IN, unit="m", description="east offset of the line, NED")
         self.add_variable("Z_ref", causality=IN, unit="m", description="depth of the line, NED")
-        for i, (name, unit, text) in enumerate(_COMMANDS):
-            self.add_variable(name, causality=OUT, unit=unit, description=f"{text}, within the limits",
-                              getter=lambda i=i: self._cmd[i])
+        for i, (name, text) in enumerate(_COMMANDS):
+            self.add_variable(name, causality=OUT, unit=SIGNAL_UNITS[name],
+                              description=f"{text}, within the limits", getter=lambda i=i: self._cmd[i])
         self.declare_control_outputs()
         for name, unit in _LAUNCHER:
             setattr(self, name, 0.0)
