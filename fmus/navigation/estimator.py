@@ -548,8 +548,8 @@ class Navigator:
             # (docs/design/navigation-filter.md).  Linearised about the predicted point too, as
             # the range term is
             angle = math.hypot(p.ahrs_angle_noise, p.ahrs_angle_bias)
-            heading = att[2] - x_s[COMPASS_BIAS]
-            cov = Rb @ cov @ Rb.T + attitude_turn_covariance(predicted, (att[0], att[1], heading),
+            attitude = (att[0], att[1], att[2] - x_s[COMPASS_BIAS])     # the compass debiased
+            cov = Rb @ cov @ Rb.T + attitude_turn_covariance(predicted, attitude,
                                                              angle, p.ahrs_heading_noise)
             y = Rb @ fix
             H = np.zeros((3, N))
