@@ -1,8 +1,8 @@
 # parameters.py - the constants of the homing and docking guidance
 """GuidanceParams: every constant the guidance flies by (SI units, rad), with the reason for it."""
 from dataclasses import dataclass
-import math
 
+from auvdock_fmu_base.funnel import FUNNEL
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
 __all__ = ["GuidanceParams", "CLOSING_MARGIN", "U_DOCK_MIN"]
@@ -67,18 +67,18 @@ class GuidanceParams:
     # with the orbital flow, +-6 cm at the nose for 0.2 m/s
     nose_follows_flow: bool = True
     # the funnel the vehicle docks into, as its operator enters it (the
-    # station's defaults, fmus/launcher/capture.py): docked when the nose
+    # station's figures, auvdock_fmu_base.funnel): docked when the nose
     # entered the mouth within capture_radius of the axis, funnel_length in
     # front of the docking point, and the hull meets the docking plane within
     # align_tol of the axis
-    capture_radius: float = 0.5    # funnel mouth radius [m]
-    funnel_length: float = 1.0     # mouth plane to docking plane [m]
-    align_tol: float = math.atan((0.5 - 0.125) / 1.0)   # cone half-angle [rad]
+    capture_radius: float = FUNNEL.mouth_radius      # funnel mouth radius [m]
+    funnel_length: float = FUNNEL.funnel_length      # mouth plane to docking plane [m]
+    align_tol: float = FUNNEL.cone_half_angle        # cone half-angle [rad]
     # the station's largest closing speed along the axis [m/s]: docked only
     # below it, and the docking speed through the water is lowered so that the
     # current and the cage's drift toward the vehicle keep the closing speed
     # under CLOSING_MARGIN of it
-    max_closing_speed: float = 2.5
+    max_closing_speed: float = FUNNEL.max_closing_speed
     # terminal pursuit over the approach [s] (0: off): in stages 1 and 2 the CB's reference
     # line turns from the phase's (the stage-1 path, the docking axis) toward the line of
     # sight to the point where the nose is to meet the axis, by w = 1 - t_go / pursuit_time;

@@ -29,27 +29,12 @@ The cone guides a nose that entered the mouth onto the throat, so the miss at
 the docking plane is reported, not judged: "paper-grade" is a nose miss of at
 most 5 cm (paper sec. 5.2, Fig. 12).
 
-Sources of the default figures (``StationGeometry``): the library this project
-has holds no dimensioned drawing of a REMUS docking station (searched: Stokey
-et al. 1997, Allen et al. 2006, Hobson et al. 2007, McEwen et al. 2008, Martin
-et al. 2016/2017), and the paper gives none for its launcher.  The defaults
-are therefore design values, derived and stated here, and every one is a
-parameter of the Launcher FMU so that a user enters the station they have:
-
-* hull radius 0.0955 m: REMUS 100, 0.191 m diameter (Prestero 2001, Tab. 2.1;
-  the plant's parameter file);
-* throat radius 0.125 m: the hull plus 3 cm of radial clearance in the cage;
-* mouth radius 0.5 m (a 1 m funnel, about five hull diameters) and funnel
-  length 1.0 m: a cone of half-angle atan((0.5 - 0.125) / 1.0) = 20.6 deg;
-* max hull angle = the cone's half-angle: a hull entering steeper than the
-  cone wall meets the wall head-on instead of sliding along it, the rule of
-  thumb for passive funnels;
-* max closing speed 2.5 m/s: the paper docks at 2 m/s through the water; a
-  quarter more covers the launcher's relative motion.  Above it the impact is
-  taken as a bounce;
-* nose offset 0.611 m ahead of the body origin (the CB): Prestero 2001,
-  Tab. 2.4/A.3 (``auvdock_fmu_base.vehicle.NOSE_OFFSET``, the controller's
-  value too).
+Sources of the default figures (``StationGeometry``): the funnel's are design
+values, derived in :mod:`auvdock_fmu_base.funnel` (the guidance takes the same
+ones), and every one is a parameter of the Launcher FMU so that a user enters
+the station they have.  The nose offset, 0.611 m ahead of the body origin (the
+CB), is Prestero 2001, Tab. 2.4/A.3 (``auvdock_fmu_base.vehicle.NOSE_OFFSET``,
+the controller's value too); ``pass_radius`` (3 m) is this judge's own.
 """
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -58,6 +43,7 @@ from typing import Annotated, Optional
 
 import numpy as np
 
+from auvdock_fmu_base.funnel import FUNNEL
 from auvdock_fmu_base.state_codec import Count
 from auvdock_fmu_base.vehicle import NOSE_OFFSET
 
@@ -91,11 +77,11 @@ class StationGeometry:
     pass_radius : float         a mouth-plane crossing farther off the axis is not an attempt [m]
     """
 
-    mouth_radius: float = 0.5
-    funnel_length: float = 1.0
-    throat_radius: float = 0.125
-    max_hull_angle: float = math.atan((0.5 - 0.125) / 1.0)
-    max_closing_speed: float = 2.5
+    mouth_radius: float = FUNNEL.mouth_radius
+    funnel_length: float = FUNNEL.funnel_length
+    throat_radius: float = FUNNEL.throat_radius
+    max_hull_angle: float = FUNNEL.cone_half_angle
+    max_closing_speed: float = FUNNEL.max_closing_speed
     nose_offset: float = NOSE_OFFSET
     pass_radius: float = 3.0
 
