@@ -38,9 +38,11 @@ _CURRENT = {
     "wave_direction": ("wave_direction", "rad", (-2 * math.pi, 2 * math.pi),
                        "direction the wave travels toward, NED"),
 }
-# parameter name -> (field of StationGeometry, unit, range, description); sources in capture.py
+# parameter name -> (field of StationGeometry, unit, range, description); the sources of the
+# defaults are in auvdock_fmu_base.funnel and capture.py
 _STATION = {
-    "mouth_radius": ("mouth_radius", "m", (0.01, 10.0), "funnel mouth radius (a design value, auvdock_fmu_base.funnel)"),
+    "mouth_radius": ("mouth_radius", "m", (0.01, 10.0),
+                     "funnel mouth radius (a design value, auvdock_fmu_base.funnel)"),
     "funnel_length": ("funnel_length", "m", (0.0, 20.0),
                       "funnel length, mouth plane to the docking plane along the axis"),
     "throat_radius": ("throat_radius", "m", (0.01, 5.0), "cage (tube) inner radius at the docking point"),
