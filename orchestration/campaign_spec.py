@@ -39,6 +39,7 @@ from typing import Optional, Union
 
 import numpy as np
 
+from .choices import Controller, Navigation
 from .exceptions import InputError, unknown_name
 
 __all__ = ["CampaignSpec", "load_spec", "parse_spec", "canonical_form", "spec_digest", "spec_differences",
@@ -51,8 +52,8 @@ TABLES = ("campaign", "inputs", "overrides")
 CAMPAIGN_KEYS = ("name", "system", "runs", "seed")
 DISTRIBUTIONS = ("uniform", "normal", "choice", "ref")
 OPTIONS = {"uniform": (), "normal": ("clip",), "choice": (), "ref": ("factor",)}
-NAVIGATION_MODES = ("perfect", "sensors")
-CONTROLLERS = ("smc", "pid")
+NAVIGATION_MODES = tuple(m.value for m in Navigation)
+CONTROLLERS = tuple(c.value for c in Controller)
 
 
 @dataclass
@@ -286,7 +287,7 @@ def with_navigation(spec: CampaignSpec, mode: str) -> CampaignSpec:
     input ``navigation_seed``)."""
     if mode not in NAVIGATION_MODES:
         raise InputError(f"navigation must be one of {NAVIGATION_MODES}, not {mode!r}")
-    added = {"navigation": mode}
+    added = {"navigation": Navigation(mode).value}
     lines = [f'navigation = "{mode}"                       # auvdock campaign --navigation']
     if "navigation_seed" not in spec.inputs:
         added["navigation_seed"] = {"uniform": [0.0, 2147483647.0]}
@@ -298,7 +299,7 @@ def with_controller(spec: CampaignSpec, controller: str) -> CampaignSpec:
     """The spec with every run flown by ``controller``: ``smc`` or ``pid`` (the baseline)."""
     if controller not in CONTROLLERS:
         raise InputError(f"controller must be one of {CONTROLLERS}, not {controller!r}")
-    return _with_inputs(spec, {"controller": controller},
+    return _with_inputs(spec, {"controller": Controller(controller).value},
                         [f'controller = "{controller}"'
                          '                       # auvdock campaign --controller'])
 

@@ -18,7 +18,10 @@ import sys
 import threading
 from typing import Optional
 
+from .choices import Controller, Navigation
 from .exceptions import InputError, unknown_name
+
+CONTROLLERS = tuple(c.value for c in Controller)
 
 __all__ = ["main", "console"]
 
@@ -122,11 +125,11 @@ def _cmd_build(args):
 
 def _scenario(args):
     from .scenarios import SCENARIOS
-    name = args.scenario
-    if args.controller == "pid" and not name.endswith("-pid"):
-        if f"{name}-pid" not in SCENARIOS:
-            raise InputError(f"--controller pid: {name} has no PID variant")
-        name = f"{name}-pid"
+    name, suffix = args.scenario, Controller(args.controller).suffix
+    if suffix and not name.endswith(suffix):
+        if f"{name}{suffix}" not in SCENARIOS:
+            raise InputError(f"--controller {args.controller}: {name} has no such variant")
+        name = f"{name}{suffix}"
     return SCENARIOS[name]
 
 
@@ -237,7 +240,7 @@ def _spec_of(args, target):
     spec = load_spec(target)
     if args.navigation:
         spec = with_navigation(spec, args.navigation)
-    if args.controller in ("smc", "pid"):
+    if args.controller in CONTROLLERS:
         spec = with_controller(spec, args.controller)
     return spec
 
@@ -317,7 +320,7 @@ def _campaign_both(spec, ssps, args):
     """The campaign flown by each autopilot into OUT/smc and OUT/pid, then compared side by side."""
     from .campaign import compare_campaigns, with_controller
     out = Path(args.out)
-    specs = {ctrl: _with_sets(with_controller(spec, ctrl), ssps, args) for ctrl in ("smc", "pid")}
+    specs = {ctrl: _with_sets(with_controller(spec, ctrl), ssps, args) for ctrl in CONTROLLERS}
     for ctrl, s in specs.items():
         status = _campaign_run(s, out / ctrl, ssps, args)
         if status:
@@ -521,7 +524,7 @@ def _cmd_floor(args):
 
 
 def _cmd_analyse(args):
-    if args.controller == "pid":
+    if args.controller == Controller.PID:
         return _pid_report(args)
     from auvdock_smc.parameters import DEFAULT_GAINS
 
@@ -646,7 +649,7 @@ def _parser():
     r.add_argument("--force", action="store_true",
                    help="write into a folder that is not empty (its files of the same name are replaced)")
     r.add_argument("--ssp", help="run this SSP instead of building <out>/<scenario>.ssp")
-    r.add_argument("--controller", choices=("smc", "pid"), default="smc",
+    r.add_argument("--controller", choices=CONTROLLERS, default=Controller.SMC.value,
                    help="the autopilot: smc (default) or the PID/ILOS baseline (the scenario's -pid variant)")
     r.add_argument("--step", type=_positive, default=0.1, help="communication step [s] (default 0.1)")
     r.add_argument("--stop-time", type=_positive, default=None, help="override the stop time [s]")
@@ -675,11 +678,11 @@ def _parser():
     c.add_argument("--scheduler", help="run on the Dask scheduler at this address (tcp://host:8786)")
     c.add_argument("--seed", type=_not_negative_int, help="seed, >= 0 (default: the spec's)")
     c.add_argument("--build", help="folder of built SSPs to reuse (default: build into OUT/build)")
-    c.add_argument("--controller", choices=("smc", "pid", "both"),
+    c.add_argument("--controller", choices=CONTROLLERS + ("both",),
                    help="fly every run with the SMC or the PID/ILOS baseline (default: the spec's "
                         "controller input, else smc); both: each, into OUT/smc and OUT/pid, and "
                         "OUT/comparison.md and comparison.png side by side")
-    c.add_argument("--navigation", choices=("perfect", "sensors"),
+    c.add_argument("--navigation", choices=tuple(m.value for m in Navigation),
                    help="fly every run on the truth (perfect) or on the Navigation FMU's sensors, "
                         "seeded per run (default: the spec's navigation input, else perfect)")
     c.add_argument("--set", metavar="INSTANCE.VAR=VALUE", type=_assignment, action="append",
@@ -705,7 +708,7 @@ def _parser():
                         "set the design model was identified on)")
     a.add_argument("--unadjusted-fraction", type=_finite, default=0.0,
                    help="the plant's unadjusted_fraction (default 0)")
-    a.add_argument("--controller", choices=("smc", "pid"), default="smc",
+    a.add_argument("--controller", choices=CONTROLLERS, default=Controller.SMC.value,
                    help="smc: the sliding-mode design (default); pid: the PID/ILOS baseline's "
                         "constants and stability margins")
     a.set_defaults(fn=_cmd_analyse)

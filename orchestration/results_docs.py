@@ -24,6 +24,7 @@ from pathlib import Path
 import tomllib
 from typing import Optional
 
+from .choices import Controller, Navigation
 from .markdown_blocks import page_with_block
 
 __all__ = ["ShippedCampaign", "load_campaigns", "results_page_block", "headline_block", "results_pages",
@@ -100,8 +101,8 @@ def load_campaigns(campaigns_dir: Path, specs_dir: Path) -> list:
         found.append(ShippedCampaign(
             folder=folder, spec_name=summary["name"], seed=int(summary["seed"]), runs=int(summary["runs"]),
             tuned_seed=int(shipped["campaign"]["seed"]), tuned_runs=int(shipped["campaign"]["runs"]),
-            controller=str(inputs.get("controller", "smc")),
-            navigation=str(inputs.get("navigation", "perfect")),
+            controller=Controller(inputs.get("controller", Controller.SMC)),
+            navigation=Navigation(inputs.get("navigation", Navigation.PERFECT)),
             coefficient_set=int(overrides.get("plant.coefficient_set", 0)),
             extra_overrides=tuple((k, v) for k, v in overrides.items() if own.get(k) != v),
             summary=summary))
@@ -109,7 +110,8 @@ def load_campaigns(campaigns_dir: Path, specs_dir: Path) -> list:
 
 
 def _order(c: ShippedCampaign):
-    return (c.spec_name != "paper", c.spec_name, c.navigation != "perfect", c.controller != "smc",
+    return (c.spec_name != "paper", c.spec_name, c.navigation is not Navigation.PERFECT,
+            c.controller is not Controller.SMC,
             c.coefficient_set, c.held_out, c.seed)
 
 
@@ -164,14 +166,14 @@ def _seed(c: ShippedCampaign) -> str:
 GROUPS = (
     ("The truth against the sensors",
      "The SMC on the shipped REMUS, fed the truth (`perfect`) or the Navigation FMU's estimates (`sensors`).",
-     lambda c: c.controller == "smc" and c.coefficient_set == 0 and not c.held_out),
+     lambda c: c.controller is Controller.SMC and c.coefficient_set == 0 and not c.held_out),
     ("The SMC against the PID/ILOS baseline",
      "The same draws flown by each autopilot, on the truth and on the sensors.",
      lambda c: c.coefficient_set == 0 and not c.held_out),
     ("The shipped REMUS against the DSTO REMUS",
      "The SMC on the plant it was identified on (`coefficient_set` 0, Prestero's adjusted set) and on "
      "Hall and Anstee's DSTO set (2), which it was not identified on.",
-     lambda c: c.controller == "smc" and not c.held_out),
+     lambda c: c.controller is Controller.SMC and not c.held_out),
 )
 
 
@@ -220,10 +222,10 @@ def regenerate_command(c: ShippedCampaign, root: Path) -> str:
         words += ["--runs", str(c.runs)]
     if c.held_out:
         words += ["--seed", str(c.seed)]
-    if c.navigation != "perfect":
-        words += ["--navigation", c.navigation]
-    if c.controller != "smc":
-        words += ["--controller", c.controller]
+    if c.navigation is not Navigation.PERFECT:
+        words += ["--navigation", c.navigation.value]
+    if c.controller is not Controller.SMC:
+        words += ["--controller", c.controller.value]
     for key, value in c.extra_overrides:
         words += ["--set", f"{key}={str(value).lower() if isinstance(value, bool) else value}"]
     return " ".join(words)
@@ -256,7 +258,7 @@ def headline_block(campaigns: list, page: Path) -> str:
     lines = ["| campaign | navigation | seed | runs | first attempt | within 3 attempts | paper-grade | "
              "median nose miss (p90) |", "|---|---|---|---|---|---|---|---|"]
     for c in campaigns:
-        if c.controller == "smc" and c.coefficient_set == 0:
+        if c.controller is Controller.SMC and c.coefficient_set == 0:
             lines.append(
                 f"| {_link(c.folder, page, c.spec_name)} | {c.navigation} | {_seed(c)} | {c.runs} | "
                 f"{_rate(c, 'first_attempt_captured')} | {_rate(c, 'captured_within_3_attempts')} | "

@@ -17,6 +17,7 @@ import numpy as np
 from auvdock_fmu_base.signals import COMMANDS
 
 from .build import build_fmu, package_dir
+from .choices import Controller, Navigation, parse_choice
 from .osp import write_osp_config, write_osp_model_description
 from .safe_io import PathLike
 from .ssp import Component, Connection, System, connect_by_name, split_qualified, write_ssp
@@ -446,7 +447,8 @@ WATER_PRIOR = 0.02
 
 # the inputs _docking_campaign_config reads: None for a number, else the words it takes
 DOCKING_CAMPAIGN_INPUTS = {
-    "start": ("docking", "homing"), "navigation": ("perfect", "sensors"), "controller": ("smc", "pid"),
+    "start": ("docking", "homing"), "navigation": tuple(m.value for m in Navigation),
+    "controller": tuple(c.value for c in Controller),
     **dict.fromkeys((
         "heave_amplitude", "heave_period", "heave_phase_deg", "current_speed", "current_direction_deg",
         "current_down", "wave_amplitude", "wave_period", "wave_direction_deg", "drift_speed",
@@ -483,10 +485,8 @@ def _docking_campaign_config(s):
             "controller.heave_period": T}      # the period is known to the controller (paper 5.2)
     for g in ("added_mass", "damping", "lift", "thrust"):
         over[f"plant.scale_{g}"] = s.get(f"scale_{g}", 1.0)
-    navigation = s.get("navigation", "perfect")
-    if navigation not in ("perfect", "sensors"):
-        raise ValueError(f"navigation must be 'perfect' or 'sensors', not {navigation!r}")
-    if navigation == "sensors":
+    navigation = parse_choice(Navigation, s.get("navigation", Navigation.PERFECT), "navigation")
+    if navigation is Navigation.SENSORS:
         over["navigation.heave_period"] = T
         over["navigation.seed"] = int(s.get("navigation_seed", 0.0))
         if s.get("wave_amplitude", 0.0) > 0.0:
@@ -520,14 +520,9 @@ def _docking_campaign_config(s):
     else:
         raise ValueError(f"start must be 'docking' or 'homing', not {start!r}")
     trim = trim_at_speed(u)
-    if navigation == "sensors":
-        ssp += "-nav"
-    controller = s.get("controller", "smc")
-    if controller not in ("smc", "pid"):
-        raise ValueError(f"controller must be 'smc' or 'pid', not {controller!r}")
-    if controller == "pid":
-        ssp += "-pid"
-    elif "navigation.wave_period" in over:
+    controller = parse_choice(Controller, s.get("controller", Controller.SMC), "controller")
+    ssp += navigation.suffix + controller.suffix
+    if controller is Controller.SMC and "navigation.wave_period" in over:
         # told the swell, the navigation estimates the water's rate without the constant-
         # velocity filter's lag, and the SMC takes it forward as on the truth (its -nav SSPs
         # leave follow_flow off: without a swell the filter's rate is only noise); it halves
