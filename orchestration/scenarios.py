@@ -5,8 +5,8 @@ This is the one module of the orchestration package that knows the vehicle:
 which FMUs exist, how the scenarios are wired and parameterised, and which
 figures and metrics each produces.  The master itself stays generic.
 """
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 import math
 from pathlib import Path
 from typing import Optional
@@ -22,7 +22,8 @@ from .osp import write_osp_config, write_osp_model_description
 from .safe_io import PathLike
 from .ssp import Component, Connection, System, connect_by_name, split_qualified, write_ssp
 
-__all__ = ["FMUS", "SCENARIOS", "CAMPAIGN_SYSTEMS", "build_all", "fmu_connectors"]
+__all__ = ["FMUS", "BASES", "SCENARIOS", "CAMPAIGN_SYSTEMS", "Scenario", "build_all", "fmu_connectors",
+           "make_system", "system_name"]
 
 
 @dataclass(frozen=True)
@@ -78,18 +79,17 @@ def fmu_connectors(fmu_path: PathLike) -> dict:
             if v.causality in ("input", "output", "parameter")}
 
 
-@dataclass
+@dataclass(frozen=True)
 class Scenario:
     """A named system: how to make its SSP and how long it runs."""
 
     name: str
     description: str
-    make_system: object        # (fmu paths by name) -> System
+    system: Callable           # (fmu paths by name) -> System
     fmus: tuple
     stop_time: float
-    metrics: object = None     # (Results, System) -> dict
-    figures: object = None     # (Results, out_dir, System) -> list of paths
-    extra: dict = field(default_factory=dict)
+    metrics: Optional[Callable] = None     # (Results, System) -> dict
+    figures: Optional[Callable] = None     # (Results, out_dir, System) -> list of paths
 
 
 def _turning_circle_system(fmu_paths, rudder_deg=13.6, n=20.0, stop_time=120.0):
@@ -302,7 +302,28 @@ def docking_current(current: float, scenario: str = "docking") -> dict:
     return out
 
 
-SCENARIOS = {
+def _with_controller(make_system, name, fmu):
+    """The system ``make_system`` builds, with another autopilot FMU as the controller.
+
+    The autopilots share one interface (``auvdock_guidance.autopilot_slave``), so only the
+    component's source changes; parameters the other autopilot does not have (the SMC's
+    gains, such as ``e_int``) are left out.
+    """
+    def make(fmu_paths, **kwargs):
+        # the base system is laid out with the SMC's connectors; the shared interface lets
+        # the other autopilot stand in when only it was built (auvdock run NAME-pid)
+        system = make_system({"SmcController": fmu_paths[fmu], **fmu_paths}, **kwargs)
+        old = system.component("controller")
+        connectors = fmu_connectors(fmu_paths[fmu])
+        ctrl = Component("controller", f"resources/{fmu}.fmu", connectors,
+                         {k: v for k, v in old.parameters.items() if k in connectors})
+        comps = [ctrl if c.name == "controller" else c for c in system.components]
+        return System(name, comps, system.connections, system.start_time, system.stop_time)
+    return make
+
+
+# the systems flown as they are: the paper's runs, on the truth and by the SMC
+BASES = {
     "turning-circle": Scenario(
         "turning-circle",
         "open-loop turning circle at 20 rps and 13.6 deg rudder, stern planes at trim",
@@ -330,44 +351,51 @@ SCENARIOS = {
         _docking_metrics, _docking_figures),
 }
 
-def _with_controller(make_system, name, fmu="PidController"):
-    """The system ``make_system`` builds, with another autopilot FMU as the controller.
-
-    The autopilots share one interface (``auvdock_guidance.autopilot_slave``), so only the
-    component's source changes; parameters the other autopilot does not have (the SMC's
-    gains, such as ``e_int``) are left out.
-    """
-    def make(fmu_paths, **kwargs):
-        # the base system is laid out with the SMC's connectors; the shared interface lets
-        # the other autopilot stand in when only it was built (auvdock run NAME-pid)
-        system = make_system({"SmcController": fmu_paths[fmu], **fmu_paths}, **kwargs)
-        old = system.component("controller")
-        connectors = fmu_connectors(fmu_paths[fmu])
-        ctrl = Component("controller", f"resources/{fmu}.fmu", connectors,
-                         {k: v for k, v in old.parameters.items() if k in connectors})
-        comps = [ctrl if c.name == "controller" else c for c in system.components]
-        return System(name, comps, system.connections, system.start_time, system.stop_time)
-    return make
-
-
+# the bases that are also flown on the Navigation FMU's estimates, and what that run is
 _NAVIGATED = {"lane-change": "paper 5.1 flown on the Navigation FMU's estimates (sensors of sec. 4)",
               "docking": "paper 5.2 docking flown on the Navigation FMU's estimates",
               "homing-docking": "homing (re-planned at each LBL fix) and docking on the Navigation "
                                 "FMU's estimates"}
-for _name, _text in _NAVIGATED.items():
-    _sc = SCENARIOS[_name]
-    SCENARIOS[f"{_name}-nav"] = Scenario(f"{_name}-nav", _text, _navigated(_sc.make_system, f"{_name}-nav"),
-                                         _sc.fmus + ("Navigation",), _sc.stop_time, _sc.metrics,
-                                         _sc.figures, dict(_sc.extra))
+# the (navigation, controller) pairs ``auvdock build`` makes a system of, each for the bases it
+# applies to: every base but the open-loop one is flown by either autopilot, and on the sensors
+# where a station's navigation is part of the run
+_FLOWN = ((Navigation.PERFECT, Controller.SMC, tuple(BASES)),
+          (Navigation.SENSORS, Controller.SMC, tuple(_NAVIGATED)),
+          (Navigation.PERFECT, Controller.PID, ("lane-change", "docking", "homing-docking", "docking-retry")),
+          (Navigation.SENSORS, Controller.PID, ("docking", "homing-docking")))
 
-for _name in ("lane-change", "docking", "homing-docking", "docking-retry", "docking-nav",
-              "homing-docking-nav"):
-    _sc = SCENARIOS[_name]
-    SCENARIOS[f"{_name}-pid"] = Scenario(
-        f"{_name}-pid", _sc.description + ", flown by the PID/ILOS autopilot",
-        _with_controller(_sc.make_system, f"{_name}-pid"),
-        tuple("PidController" if f == "SmcController" else f for f in _sc.fmus), _sc.stop_time,
-        _sc.metrics, _sc.figures, dict(_sc.extra))
+
+def system_name(base: str, navigation: Navigation = Navigation.PERFECT,
+                controller: Controller = Controller.SMC) -> str:
+    """The name of ``base`` flown on ``navigation`` by ``controller`` (``docking-nav-pid``): the
+    scenario's and its SSP's."""
+    return base + Navigation(navigation).suffix + Controller(controller).suffix
+
+
+def make_system(base: str, navigation: Navigation = Navigation.PERFECT,
+                controller: Controller = Controller.SMC) -> Scenario:
+    """The scenario ``base`` (a key of :data:`BASES`) flown on ``navigation`` by ``controller``.
+
+    On the sensors, a Navigation FMU stands between the plant and launcher and the controller
+    (:func:`_navigated`); another autopilot takes the controller's place with the same wiring
+    (:func:`_with_controller`).  The figures, metrics and stop time are the base's.
+    """
+    sc = BASES[base]
+    navigation, controller = Navigation(navigation), Controller(controller)
+    name = system_name(base, navigation, controller)
+    description, system, fmus = sc.description, sc.system, sc.fmus
+    if navigation is Navigation.SENSORS:
+        description, system = _NAVIGATED[base], _navigated(system, name)
+        fmus += ("Navigation",)
+    if controller is not Controller.SMC:
+        description += ", flown by the PID/ILOS autopilot"
+        system = _with_controller(system, name, controller.fmu)
+        fmus = tuple(controller.fmu if f == Controller.SMC.fmu else f for f in fmus)
+    return replace(sc, name=name, description=description, system=system, fmus=fmus)
+
+
+SCENARIOS = {system_name(base, nav, ctrl): make_system(base, nav, ctrl)
+             for nav, ctrl, bases in _FLOWN for base in bases}
 
 DOCKING_SCENARIOS = tuple(n for n in SCENARIOS if n.startswith(("docking", "homing-docking")))
 
@@ -391,7 +419,7 @@ def build_all(out_dir: PathLike, fmus: Optional[Sequence[str]] = None,
                                 canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     for name in SCENARIOS if scenarios is None else scenarios:
         sc = SCENARIOS[name]
-        system = sc.make_system(built)
+        system = sc.system(built)
         system.stop_time = sc.stop_time
         fmus_by_source = {f"resources/{f}.fmu": built[f] for f in sc.fmus}
         built[name] = write_ssp(system, out_dir / f"{name}.ssp", fmus_by_source)
@@ -521,7 +549,7 @@ def _docking_campaign_config(s):
         raise ValueError(f"start must be 'docking' or 'homing', not {start!r}")
     trim = trim_at_speed(u)
     controller = parse_choice(Controller, s.get("controller", Controller.SMC), "controller")
-    ssp += navigation.suffix + controller.suffix
+    ssp = system_name(ssp, navigation, controller)
     if controller is Controller.SMC and "navigation.wave_period" in over:
         # told the swell, the navigation estimates the water's rate without the constant-
         # velocity filter's lag, and the SMC takes it forward as on the truth (its -nav SSPs
