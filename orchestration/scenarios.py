@@ -7,6 +7,7 @@ figures and metrics each produces.  The master itself stays generic.
 """
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+import importlib
 import math
 from pathlib import Path
 from typing import Optional
@@ -14,7 +15,7 @@ from typing import Optional
 from fmpy import read_model_description
 import numpy as np
 
-from auvdock_fmu_base.signals import COMMANDS
+from auvdock_fmu_base.variables import connectors, osp_groups
 
 from .build import build_fmu, package_dir
 from .choices import Controller, Navigation, parse_choice
@@ -28,52 +29,45 @@ __all__ = ["FMUS", "BASES", "SCENARIOS", "CAMPAIGN_SYSTEMS", "Scenario", "build_
 
 @dataclass(frozen=True)
 class FmuSpec:
-    """One of our FMUs: its slave script and the packages bundled with it."""
+    """One of our FMUs: its slave script, the packages bundled with it, and its variable table."""
 
     name: str            # file name without .fmu (= slave class name)
     package: str         # package holding the slave script
     script: str          # slave script file name, unique across FMUs
     bundles: tuple       # import names copied into resources/
+    interface: str       # module whose VARIABLES is the FMU's variable table (auvdock_fmu_base.variables)
 
-    def script_path(self):
+    def script_path(self) -> Path:
         return package_dir(self.package) / self.script
+
+    def variables(self) -> tuple:
+        """The FMU's variable table, in registration order."""
+        return importlib.import_module(self.interface).VARIABLES
+
+    def connectors(self) -> dict:
+        """Its SSP connectors, name -> (kind, type), from its variable table."""
+        return connectors(self.variables())
 
 
 FMUS = {
     "AuvPlant": FmuSpec("AuvPlant", "auvdock_plant", "auvdock_plant_fmu.py",
-                        ("auvdock_plant", "auvdock_fmu_base")),
+                        ("auvdock_plant", "auvdock_fmu_base"), "auvdock_plant.interface"),
     "SmcController": FmuSpec("SmcController", "auvdock_smc", "auvdock_smc_fmu.py",
-                             ("auvdock_smc", "auvdock_guidance", "auvdock_fmu_base")),
+                             ("auvdock_smc", "auvdock_guidance", "auvdock_fmu_base"),
+                             "auvdock_smc.interface"),
     "PidController": FmuSpec("PidController", "auvdock_pid", "auvdock_pid_fmu.py",
-                             ("auvdock_pid", "auvdock_guidance", "auvdock_fmu_base")),
+                             ("auvdock_pid", "auvdock_guidance", "auvdock_fmu_base"),
+                             "auvdock_pid.interface"),
     "Launcher": FmuSpec("Launcher", "auvdock_launcher", "auvdock_launcher_fmu.py",
-                        ("auvdock_launcher", "auvdock_fmu_base")),
+                        ("auvdock_launcher", "auvdock_fmu_base"), "auvdock_launcher.interface"),
     "Navigation": FmuSpec("Navigation", "auvdock_navigation", "auvdock_navigation_fmu.py",
-                          ("auvdock_navigation", "auvdock_fmu_base")),
-}
-
-
-# OSP-IS variable groups of each FMU, for wiring in OSP tools (OspModelDescription)
-_STATE_GROUPS = (("LinearVelocity", "body_velocity", ("u", "v", "w")),
-                 ("AngularVelocity", "body_rates", ("p", "q", "r")),
-                 ("LinearDisplacement", "position_ned", ("X", "Y", "Z")),
-                 ("AngularDisplacement", "euler_angles", ("phi", "theta", "psi")))
-_COMMANDS = ("Generic", "actuator_commands", COMMANDS)
-_CURRENT = ("LinearVelocity", "current_ned", ("current_x", "current_y", "current_z"))
-_CURRENT_RATE = ("LinearAcceleration", "current_rate_ned",
-                 ("current_dot_x", "current_dot_y", "current_dot_z"))
-_LAUNCHER = (("LinearDisplacement", "docking_point", ("launcher_X", "launcher_Y", "launcher_Z")),
-             ("LinearVelocity", "docking_point_velocity", ("launcher_vx", "launcher_vy", "launcher_vz")),
-             ("Generic", "docking_axis", ("launcher_psi",)))
-OSP_GROUPS = {
-    "AuvPlant": _STATE_GROUPS + (_COMMANDS, _CURRENT, _CURRENT_RATE),
-    "SmcController": _STATE_GROUPS + (_COMMANDS, _CURRENT) + _LAUNCHER,
-    "Launcher": _LAUNCHER + (_CURRENT,) + _STATE_GROUPS + (_CURRENT_RATE,),
+                          ("auvdock_navigation", "auvdock_fmu_base"), "auvdock_navigation.interface"),
 }
 
 
 def fmu_connectors(fmu_path: PathLike) -> dict:
-    """SSP connectors (kind, type) for every input, output and parameter of an FMU."""
+    """SSP connectors (kind, type) for every input, output and parameter of a built FMU (ours
+    take theirs from their variable tables: :meth:`FmuSpec.connectors`)."""
     md = read_model_description(str(fmu_path))
     return {v.name: (v.causality, v.type) for v in md.modelVariables
             if v.causality in ("input", "output", "parameter")}
@@ -85,14 +79,14 @@ class Scenario:
 
     name: str
     description: str
-    system: Callable           # (fmu paths by name) -> System
+    system: Callable           # () -> System
     fmus: tuple
     stop_time: float
     metrics: Optional[Callable] = None     # (Results, System) -> dict
     figures: Optional[Callable] = None     # (Results, out_dir, System) -> list of paths
 
 
-def _turning_circle_system(fmu_paths, rudder_deg=13.6, n=20.0, stop_time=120.0):
+def _turning_circle_system(rudder_deg=13.6, n=20.0, stop_time=120.0):
     from auvdock_plant.trim import trim_straight_level
     trim = trim_straight_level(n)
     x0 = dict(zip(("u", "v", "w", "phi", "theta"), (trim.u, trim.v, trim.w, trim.phi, trim.theta)))
@@ -100,7 +94,7 @@ def _turning_circle_system(fmu_paths, rudder_deg=13.6, n=20.0, stop_time=120.0):
     params.update(n_0=float(n), delta_sp_0=trim.delta_s, delta_ss_0=trim.delta_s,
                   delta_r_0=trim.delta_r, n_cmd=float(n), delta_r_cmd=math.radians(rudder_deg),
                   delta_sp_cmd=trim.delta_s, delta_ss_cmd=trim.delta_s, Z_0=20.0)
-    plant = Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
+    plant = Component("plant", "resources/AuvPlant.fmu", FMUS["AuvPlant"].connectors(),
                       params)
     return System("turning-circle", [plant], [], 0.0, stop_time)
 
@@ -115,19 +109,19 @@ def _turning_circle_figures(res, out_dir, system):
     return plot_turning_circle(res, out_dir)
 
 
-def _plant_at_trim(fmu_paths, u, X=0.0, Y=0.0, Z=10.0, psi=0.0):
+def _plant_at_trim(u, X=0.0, Y=0.0, Z=10.0, psi=0.0):
     """The plant component, started in straight, level trim at speed u [m/s] at (X, Y, Z, psi)."""
     from auvdock_plant.dynamics import STATE_NAMES
     from auvdock_plant.trim import trim_at_speed
     x0 = trim_at_speed(u).state(X=X, Y=Y, Z=Z, psi=psi)
-    return Component("plant", "resources/AuvPlant.fmu", fmu_connectors(fmu_paths["AuvPlant"]),
+    return Component("plant", "resources/AuvPlant.fmu", FMUS["AuvPlant"].connectors(),
                      {f"{k}_0": float(v) for k, v in zip(STATE_NAMES, x0)})
 
 
-def _lane_change_system(fmu_paths, Y_step=2.0, Z_step=2.0, Z0=10.0, u_ref=2.0):
-    plant = _plant_at_trim(fmu_paths, u_ref, Z=Z0)
+def _lane_change_system(Y_step=2.0, Z_step=2.0, Z0=10.0, u_ref=2.0):
+    plant = _plant_at_trim(u_ref, Z=Z0)
     ctrl = Component("controller", "resources/SmcController.fmu",
-                     fmu_connectors(fmu_paths["SmcController"]),
+                     FMUS["SmcController"].connectors(),
                      {"u_ref": float(u_ref), "Y_ref": float(Y_step), "Z_ref": float(Z0 + Z_step)})
     return System("lane-change", [plant, ctrl],
                   connect_by_name(plant, ctrl) + connect_by_name(ctrl, plant), 0.0, 80.0)
@@ -179,7 +173,7 @@ def _docking_start(current, u0=2.0):
     return {"plant.psi_0": psi, "plant.theta_0": float(trim_at_speed(u0).theta) + dtheta}
 
 
-def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0,
+def _docking_system(current=0.2, start_distance=10.0, Z0=10.0, u0=2.0,
                     start_phase=2, start_xy_psi=None, u_dock=2.2, name="docking",
                     stop_time=60.0, heave_period=7.0):
     """Paper 5.2: the AUV 10 m in front of the launcher; current toward -Y and -Z.
@@ -199,15 +193,15 @@ def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0
     help, and its lag costs centimetres at the cage.
     """
     X, Y, psi = start_xy_psi or (0.0, 0.0, 0.0)
-    plant = _plant_at_trim(fmu_paths, u0, X, Y, Z0, psi)
+    plant = _plant_at_trim(u0, X, Y, Z0, psi)
     if start_xy_psi is None:
         plant.parameters.update({split_qualified(k, ["plant"])[1]: v
                                  for k, v in _docking_start(current, u0).items()})
     ctrl = Component("controller", "resources/SmcController.fmu",
-                     fmu_connectors(fmu_paths["SmcController"]),
+                     FMUS["SmcController"].connectors(),
                      {"mode": 1, "start_phase": int(start_phase), "u_dock": float(u_dock),
                       "e_int": 0.0, "heave_period": float(heave_period), "heave_mean_known": True})
-    launcher = Component("launcher", "resources/Launcher.fmu", fmu_connectors(fmu_paths["Launcher"]),
+    launcher = Component("launcher", "resources/Launcher.fmu", FMUS["Launcher"].connectors(),
                          {"launcher_X0": float(start_distance), "launcher_Z0": float(Z0),
                           "drift_vy": float(current), "current_east": -float(current),
                           "current_down": -float(current), "heave_period": float(heave_period)})
@@ -217,19 +211,19 @@ def _docking_system(fmu_paths, current=0.2, start_distance=10.0, Z0=10.0, u0=2.0
     return System(name, [plant, ctrl, launcher], wires, 0.0, stop_time)
 
 
-def _homing_docking_system(fmu_paths):
+def _homing_docking_system():
     """Homing from 112 m away, facing away from the launcher at 200 deg, then docking."""
-    return _docking_system(fmu_paths, start_phase=1, start_xy_psi=(-90.0, -50.0, math.radians(200.0)),
+    return _docking_system(start_phase=1, start_xy_psi=(-90.0, -50.0, math.radians(200.0)),
                            name="homing-docking", stop_time=200.0)
 
 
-def _docking_retry_system(fmu_paths):
+def _docking_retry_system():
     """A start from which docking is not possible: 8 m in front but heading 80 deg off the axis.
 
     The failure judgement (paper sec. 6) refuses, the go-around is flown, and
     the next approach docks.
     """
-    return _docking_system(fmu_paths, start_distance=8.0, start_xy_psi=(0.0, 0.0, math.radians(80.0)),
+    return _docking_system(start_distance=8.0, start_xy_psi=(0.0, 0.0, math.radians(80.0)),
                            name="docking-retry", stop_time=120.0)
 
 
@@ -254,8 +248,8 @@ def _navigated(make_system, name):
     """
     from auvdock_fmu_base.signals import NAVIGATED, navigated
 
-    def make(fmu_paths, **kwargs):
-        system = make_system(fmu_paths, **kwargs)
+    def make():
+        system = make_system()
         ctrl = system.component("controller")
         params = {"seed": 1}
         if "heave_period" in ctrl.parameters:
@@ -266,7 +260,7 @@ def _navigated(make_system, name):
             # no station: LBL throughout, and no relative fixes
             params.update(docking_range=0.0, station=False)
         nav = Component("navigation", "resources/Navigation.fmu",
-                        fmu_connectors(fmu_paths["Navigation"]), params)
+                        FMUS["Navigation"].connectors(), params)
         # the navigation's estimate of the water's acceleration lags a swell too far to be
         # fed forward: it costs first attempts (docs/design/navigation-filter.md, told the swell)
         ctrl.parameters["follow_flow"] = False
@@ -309,12 +303,10 @@ def _with_controller(make_system, name, fmu):
     component's source changes; parameters the other autopilot does not have (the SMC's
     gains, such as ``e_int``) are left out.
     """
-    def make(fmu_paths, **kwargs):
-        # the base system is laid out with the SMC's connectors; the shared interface lets
-        # the other autopilot stand in when only it was built (auvdock run NAME-pid)
-        system = make_system({"SmcController": fmu_paths[fmu], **fmu_paths}, **kwargs)
+    def make():
+        system = make_system()
         old = system.component("controller")
-        connectors = fmu_connectors(fmu_paths[fmu])
+        connectors = FMUS[fmu].connectors()
         ctrl = Component("controller", f"resources/{fmu}.fmu", connectors,
                          {k: v for k, v in old.parameters.items() if k in connectors})
         comps = [ctrl if c.name == "controller" else c for c in system.components]
@@ -419,15 +411,17 @@ def build_all(out_dir: PathLike, fmus: Optional[Sequence[str]] = None,
                                 canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     for name in SCENARIOS if scenarios is None else scenarios:
         sc = SCENARIOS[name]
-        system = sc.system(built)
+        system = sc.system()
         system.stop_time = sc.stop_time
         fmus_by_source = {f"resources/{f}.fmu": built[f] for f in sc.fmus}
         built[name] = write_ssp(system, out_dir / f"{name}.ssp", fmus_by_source)
         if name == "docking":            # the same system for OSP tools
             osp = write_osp_config(system, out_dir / "docking-osp", fmus_by_source)
-            for fmu, groups in OSP_GROUPS.items():
-                write_osp_model_description(osp / f"{fmu}.fmu", groups,
-                                            osp / f"{fmu}_OspModelDescription.xml")
+            for fmu in sc.fmus:
+                groups = osp_groups(FMUS[fmu].variables())
+                if groups:
+                    write_osp_model_description(osp / f"{fmu}.fmu", groups,
+                                                osp / f"{fmu}_OspModelDescription.xml")
             built["docking-osp"] = osp
     return built
 

@@ -31,11 +31,13 @@ it can report is fmi2Discard from fmi2DoStep.  So this class
   from) is answered as a bad value is: an error logged that names the field,
   the instance's state kept, and fmi2Discard at the next fmi2DoStep.
 
-Subclasses declare variables with :meth:`add_variable` and implement
+Subclasses register their variable table (:mod:`auvdock_fmu_base.variables`) with
+:meth:`register_variables` (a test FMU may call :meth:`add_variable` itself) and implement
 :meth:`initialize` (at exitInitializationMode) and :meth:`advance`; one with
 state between steps declares it with :meth:`model_state_spec`,
 :meth:`model_state` and :meth:`set_model_state`.
 """
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 import math
 from typing import Annotated, Optional
@@ -55,22 +57,13 @@ from .state_codec import (
     optional,
     record_of,
 )
+from .variables import UNITS, Causality, Variable, VariableTableError, table_problems
 
-__all__ = ["CheckedSlave", "StepRejected", "UNITS"]
-
-# Unit name -> SI base-unit exponents for <UnitDefinitions>.
-UNITS = {
-    "m": {"m": "1"},
-    "m/s": {"m": "1", "s": "-1"},
-    "m/s2": {"m": "1", "s": "-2"},
-    "rad": {"rad": "1"},
-    "rad/s": {"rad": "1", "s": "-1"},
-    "1/s": {"s": "-1"},
-    "s": {"s": "1"},
-    "1": {},
-}
+__all__ = ["CheckedSlave", "StepRejected", "UNITS", "VariableTableError"]
 
 _TYPES = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
+_CAUSALITIES = {Causality.INPUT: Fmi2Causality.input, Causality.OUTPUT: Fmi2Causality.output,
+                Causality.PARAMETER: Fmi2Causality.parameter}
 
 # FMI 2.0 co-simulation states (spec sec. 4.2.4).
 INSTANTIATED = "instantiated"
@@ -113,6 +106,38 @@ class CheckedSlave(Fmi2Slave):
         self._declared_state = None   # the declared type of the FMU state, once asked for
 
     # ------------------------------------------------------------------ declaration
+    def register_variables(self, table: Sequence[Variable], getters: Mapping[str, Callable]) -> None:
+        """Register every variable of the FMU's ``table`` (:mod:`auvdock_fmu_base.variables`), in
+        its order: inputs and parameters become attributes at their start values, each output
+        reads through ``getters[name]``.
+
+        Raises
+        ------
+        VariableTableError
+            Where the table is not what the FMU registers: a row whose value reference is not
+            the one pythonfmu assigns it (its place in the registration order), an output
+            without a getter (or a getter for no output), or any of
+            :func:`~auvdock_fmu_base.variables.table_problems`.  The builder instantiates the
+            slave to write its modelDescription, so such a table fails ``auvdock build``.
+        """
+        outputs = {v.name for v in table if v.causality == Causality.OUTPUT}
+        problems = (table_problems(table)
+                    + [f"{n}: an output without a getter" for n in outputs - set(getters)]
+                    + [f"{n}: a getter, but no output of that name" for n in set(getters) - outputs])
+        if problems:
+            raise VariableTableError(f"{type(self).__name__}'s variable table: " + "; ".join(problems))
+        for v in table:
+            if v.causality != Causality.OUTPUT:
+                setattr(self, v.name, v.start)
+            self.add_variable(v.name, v.type, causality=_CAUSALITIES[v.causality], description=v.description,
+                              unit=v.unit, vmin=v.min, vmax=v.max,
+                              variability=Fmi2Variability[v.fmi_variability],
+                              depends_on=list(v.depends_on) or None, getter=getters.get(v.name))
+            assigned = self.vars[len(self.vars) - 1].value_reference
+            if assigned != v.vr:
+                raise VariableTableError(f"{type(self).__name__}: {v.name} is declared with value reference "
+                                         f"{v.vr}, but pythonfmu assigned it {assigned}")
+
     def add_variable(self, name, kind="Real", *, causality, description, unit=None,
                      vmin=None, vmax=None, variability=None, initial=None,
                      depends_on=None, getter=None):

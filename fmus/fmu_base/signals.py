@@ -9,8 +9,8 @@ the plant writes them, the controller and the launcher read them.
 from enum import IntEnum
 
 __all__ = ["RIGID_BODY_STATES", "ACTUATOR_STATES", "COMMANDS", "COMMAND_SUFFIX", "CURRENT", "CURRENT_RATE",
-           "LAUNCHER", "NAVIGATED", "NAV_SUFFIX", "SIGNAL_UNITS", "command", "navigated", "Phase",
-           "phase_legend"]
+           "LAUNCHER", "NAVIGATED", "NAV_SUFFIX", "SIGNAL_UNITS", "OSP_GROUPS", "command", "navigated",
+           "Phase", "phase_legend"]
 
 # body velocities [m/s, rad/s], NED position [m], ZYX Euler angles [rad]
 RIGID_BODY_STATES = ("u", "v", "w", "p", "q", "r", "X", "Y", "Z", "phi", "theta", "psi")
@@ -31,13 +31,26 @@ LAUNCHER = ("launcher_X", "launcher_Y", "launcher_Z", "launcher_vx", "launcher_v
 NAVIGATED = RIGID_BODY_STATES + CURRENT + CURRENT_RATE + LAUNCHER
 NAV_SUFFIX = "_nav"
 
-# SI unit of each signal above (names of checked_slave.UNITS)
+# SI unit of each signal above (names of variables.UNITS)
 SIGNAL_UNITS = {**dict.fromkeys(("u", "v", "w"), "m/s"), **dict.fromkeys(("p", "q", "r"), "rad/s"),
          **dict.fromkeys(("X", "Y", "Z"), "m"), **dict.fromkeys(("phi", "theta", "psi"), "rad"),
          **dict.fromkeys(CURRENT, "m/s"), **dict.fromkeys(CURRENT_RATE, "m/s2"),
          **dict.fromkeys(("launcher_X", "launcher_Y", "launcher_Z", "launcher_Z_mean"), "m"),
          **dict.fromkeys(("launcher_vx", "launcher_vy", "launcher_vz"), "m/s"), "launcher_psi": "rad",
          **dict(zip(ACTUATOR_STATES + COMMANDS, ("1/s", "rad", "rad", "rad") * 2))}
+
+# the OSP-IS variable groups (OspModelDescription) the signals form: (group type, group name,
+# members); an FMU's groups are those its variables fill (auvdock_fmu_base.variables.osp_groups)
+OSP_GROUPS = (("LinearVelocity", "body_velocity", ("u", "v", "w")),
+              ("AngularVelocity", "body_rates", ("p", "q", "r")),
+              ("LinearDisplacement", "position_ned", ("X", "Y", "Z")),
+              ("AngularDisplacement", "euler_angles", ("phi", "theta", "psi")),
+              ("Generic", "actuator_commands", COMMANDS),
+              ("LinearVelocity", "current_ned", CURRENT),
+              ("LinearAcceleration", "current_rate_ned", CURRENT_RATE),
+              ("LinearDisplacement", "docking_point", LAUNCHER[0:3]),
+              ("LinearVelocity", "docking_point_velocity", LAUNCHER[3:6]),
+              ("Generic", "docking_axis", ("launcher_psi",)))
 
 
 def command(actuator: str) -> str:

@@ -3,7 +3,7 @@
 from dataclasses import dataclass, fields
 from typing import Optional
 
-from pythonfmu import DefaultExperiment, Fmi2Causality, Fmi2Variability
+from pythonfmu import DefaultExperiment
 
 from auvdock_fmu_base.checked_slave import CheckedSlave
 from auvdock_fmu_base.signals import (
@@ -12,19 +12,11 @@ from auvdock_fmu_base.signals import (
     LAUNCHER,
     NAVIGATED,
     RIGID_BODY_STATES,
-    SIGNAL_UNITS,
     navigated,
 )
 from auvdock_navigation.estimator import Navigator, NavigatorState, Truth
-from auvdock_navigation.parameters import MAX_WATER, PARAMETER_DOCS, SIGNED, NavigationParams
-
-IN, OUT, PAR = Fmi2Causality.input, Fmi2Causality.output, Fmi2Causality.parameter
-_SOURCE = {**dict.fromkeys(RIGID_BODY_STATES, "plant"), **dict.fromkeys(CURRENT + CURRENT_RATE + LAUNCHER,
-                                                                         "launcher")}
-_COUNTS = (("lbl_fixes", "lbl", "LBL fixes taken into the filter (the homing re-plans at each)"),
-           ("usbl_fixes", "usbl", "USBL/SSBL fixes of the station taken into the filter"),
-           ("camera_fixes", "camera", "camera fixes of the station taken into the filter"),
-           ("rejected_fixes", "rejected", "measurements refused by the 5-sigma innovation gate"))
+from auvdock_navigation.interface import COUNTS, VARIABLES
+from auvdock_navigation.parameters import NavigationParams
 
 
 @dataclass
@@ -52,43 +44,12 @@ class Navigation(CheckedSlave):
         self._nav = None           # the filter at the present communication point, before its measurements
         self._solved = None        # (estimate, filter after the measurements) for the present inputs
         self._t = 0.0
-        for name in NAVIGATED:
-            setattr(self, name, 0.0)
-            self.add_variable(name, causality=IN, unit=SIGNAL_UNITS[name],
-                              description=f"true {name} (from the {_SOURCE[name]} output {name})")
-        for name in NAVIGATED:
-            # direct feed-through: the sensors sample the inputs at this communication point
-            self.add_variable(navigated(name), causality=OUT, unit=SIGNAL_UNITS[name],
-                              description=f"navigation estimate of {name} "
-                                          f"(feeds the controller input {name})",
-                              depends_on=list(NAVIGATED), getter=lambda n=name: self._solution()[0][n])
-        for out, key, text in _COUNTS:
-            self.add_variable(out, "Integer", causality=OUT, description=text, depends_on=list(NAVIGATED),
-                              getter=lambda k=key: self._solution()[2].get(k, 0))
-        self.add_variable("position_sigma", causality=OUT, unit="m", depends_on=list(NAVIGATED),
-                          description="1-sigma horizontal position error the filter believes",
-                          getter=lambda: self._solution()[3][0])
-        self.add_variable("relative_sigma", causality=OUT, unit="m", depends_on=list(NAVIGATED),
-                          description="1-sigma error of the station relative to the vehicle the filter "
-                                      "believes",
-                          getter=lambda: self._solution()[3][1])
-        self.perfect = False
-        self.add_variable("perfect", "Boolean", causality=PAR, variability=Fmi2Variability.fixed,
-                          description="true: the outputs are the true inputs (no sensors, no filter)")
-        self.seed = 0
-        self.add_variable("seed", "Integer", causality=PAR, variability=Fmi2Variability.fixed,
-                          vmin=0, vmax=2 ** 31 - 1, description="seed of every sensor's noise and bias")
-        for f in fields(NavigationParams):
-            unit, text = PARAMETER_DOCS[f.name]
-            if isinstance(f.default, bool):
-                setattr(self, f.name, f.default)
-                self.add_variable(f.name, "Boolean", causality=PAR, variability=Fmi2Variability.fixed,
-                                  description=text)
-                continue
-            setattr(self, f.name, float(f.default))
-            lo, hi = (-MAX_WATER, MAX_WATER) if f.name in SIGNED else (0.0, None)
-            self.add_variable(f.name, causality=PAR, unit=unit if unit != "1" else None, vmin=lo, vmax=hi,
-                              variability=Fmi2Variability.fixed, description=text)
+        getters = {**{navigated(n): (lambda n=n: self._solution()[0][n]) for n in NAVIGATED},
+                   **{name: (lambda k=key: self._solution()[2].get(k, 0))
+                      for name, (key, _) in COUNTS.items()},
+                   "position_sigma": lambda: self._solution()[3][0],
+                   "relative_sigma": lambda: self._solution()[3][1]}
+        self.register_variables(VARIABLES, getters)
 
     # -- the present inputs --------------------------------------------------------
     def _truth(self):

@@ -4,15 +4,15 @@ from dataclasses import dataclass, replace
 import math
 from typing import Annotated
 
-from pythonfmu import DefaultExperiment, Fmi2Causality
+from pythonfmu import DefaultExperiment
 
 from auvdock_fmu_base.state_codec import Keys
 from auvdock_guidance.autopilot_slave import AutopilotSlave
+from auvdock_smc.interface import SURFACES, VARIABLES
 from auvdock_smc.parameters import DEFAULT_GAINS, ModeGains
 from auvdock_smc.sliding_mode import SlidingModeController, SmcState
 
-OUT, PAR = Fmi2Causality.output, Fmi2Causality.parameter
-_SURFACES = (("surge", "m/s"), ("dive", "rad/s"), ("steer", "rad/s"), ("roll", "rad/s"))
+_MODES = tuple(m for m, _ in SURFACES)
 
 
 @dataclass
@@ -20,7 +20,7 @@ class SmcControlState:
     """The SMC's state between steps, and its sliding variables (the s_* outputs)."""
 
     law: SmcState
-    s: Annotated[dict[str, float], Keys(tuple(m for m, _ in _SURFACES))]
+    s: Annotated[dict[str, float], Keys(_MODES)]
 
 
 class SmcController(AutopilotSlave):
@@ -29,48 +29,14 @@ class SmcController(AutopilotSlave):
     description = ("Sliding-mode autopilot (regular form by QR, boundary layer), inputs wired by name "
                    "to the AuvPlant outputs; NED earth frame, body frame, SI units, rad, rps")
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=80.0, step_size=0.1)
-    u_ref_default = DEFAULT_GAINS.u_design
+    variables = VARIABLES
 
-    def declare_control_outputs(self):
-        self._s = dict.fromkeys((m for m, _ in _SURFACES), 0.0)
-        for mode, unit in _SURFACES:
-            self.add_variable(f"s_{mode}", causality=OUT, unit=unit,
-                              description=f"sliding variable of the {mode} mode",
-                              getter=lambda m=mode: self._s[m])
+    def __init__(self, **kwargs):
+        self._s = dict.fromkeys(_MODES, 0.0)       # the sliding variables (the outputs s_<mode>)
+        super().__init__(**kwargs)
 
-    def declare_control_parameters(self):
-        g = DEFAULT_GAINS
-        for name, text, unit, lo, hi in (
-                ("u_design", "design speed of the linearisation", "m/s", 0.5, 2.6),
-                ("e_max", "cross-track errors enter s clipped to this", "m", 0.1, 50.0),
-                ("e_int", "integrals run only inside this error band", "m", 0.0, 10.0)):
-            setattr(self, name, getattr(g, name))
-            self.add_variable(name, causality=PAR, unit=unit, vmin=lo, vmax=hi, description=text)
-        for mode, _ in _SURFACES:
-            self._declare_poles(mode, g.mode(mode).poles, f"of the {mode} mode")
-            if mode == "steer":
-                self._declare_poles("retry_steer", g.retry_steer_poles,
-                                    "of the steer mode after a go-around")
-            self._declare_mode_gains(mode, g.mode(mode), f"of the {mode} mode")
-        # the dive mode of an approach down the docking axis from the run-in
-        text = ("of the dive mode on an approach down the docking axis from the run-in, "
-                "before any go-around")
-        self._declare_poles("approach_dive", g.approach_dive.poles, text)
-        self._declare_mode_gains("approach_dive", g.approach_dive, text)
-
-    def _declare_poles(self, prefix, poles, text):
-        for k, pole in enumerate(poles):
-            setattr(self, f"{prefix}_pole{k + 1}", pole)
-            self.add_variable(f"{prefix}_pole{k + 1}", causality=PAR, unit="1/s", vmin=-10.0,
-                              vmax=10.0, description=f"sliding-dynamics pole {k + 1} {text}")
-
-    def _declare_mode_gains(self, prefix, mg, text):
-        for attr, what, unit in (("lam", "reaching rate (Phi = -lam)", "1/s"),
-                                 ("r", "switching gain, eq. 3.12", None),
-                                 ("phi", "boundary-layer half-width", None)):
-            setattr(self, f"{prefix}_{attr}", getattr(mg, attr))
-            self.add_variable(f"{prefix}_{attr}", causality=PAR, unit=unit, vmin=0.0, vmax=100.0,
-                              description=f"{what} {text}")
+    def control_getters(self):
+        return {f"s_{mode}": (lambda m=mode: self._s[m]) for mode in _MODES}
 
     def _mode_gains(self, prefix, mg):
         poles = tuple(getattr(self, f"{prefix}_pole{k + 1}") for k in range(len(mg.poles)))
@@ -81,12 +47,12 @@ class SmcController(AutopilotSlave):
         g = replace(DEFAULT_GAINS, u_design=self.u_design, e_max=self.e_max, e_int=self.e_int,
                     flow_turn_feedforward=bool(self.follow_flow))
         g = replace(g, approach_dive=self._mode_gains("approach_dive", g.approach_dive),
-                    **{mode: self._mode_gains(mode, g.mode(mode)) for mode, _ in _SURFACES})
+                    **{mode: self._mode_gains(mode, g.mode(mode)) for mode in _MODES})
         return replace(g, retry_steer_poles=tuple(getattr(self, f"retry_steer_pole{k + 1}")
                                                   for k in range(len(g.retry_steer_poles))))
 
     def make_control_law(self):
-        for mode in [m for m, _ in _SURFACES] + ["approach_dive"]:
+        for mode in _MODES + ("approach_dive",):
             if getattr(self, f"{mode}_phi") <= 0.0:
                 raise ValueError(f"{mode}_phi must be > 0")
         return SlidingModeController(self._gains())
