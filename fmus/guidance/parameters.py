@@ -82,9 +82,9 @@ class GuidanceParams:
     # terminal pursuit over the approach [s] (0: off): in stages 1 and 2 the CB's reference
     # line turns from the phase's (the stage-1 path, the docking axis) toward the line of
     # sight to the point where the nose is to meet the axis, by w = 1 - t_go / pursuit_time;
-    # the position error it must null shrinks by 1 - w (see terminal_pursuit).  On the
-    # envelope's docking starts the median miss is least for 6-10 s, about half the miss
-    # without; on its homing starts it gains less, their approach is already on the axis
+    # the position error it must null shrinks by 1 - w (see terminal_pursuit).  A docking
+    # start misses least for 6-10 s; a homing start gains less, its approach is already on
+    # the axis (docs/design/tuning-rationale.md, terminal pursuit)
     pursuit_time: float = 8.0
 
 
