@@ -16,6 +16,7 @@ def run(built):
     return run_identification(built["AuvPlant"])
 
 
+@pytest.mark.fmu
 def test_controller_fmu_carries_no_plant_code(built):
     names = zipfile.ZipFile(built["SmcController"]).namelist()
     ours = [n for n in names if n.startswith("resources/auvdock")]
@@ -28,7 +29,7 @@ def test_controller_fmu_carries_no_plant_code(built):
             assert b"auvdock_plant" not in zipfile.ZipFile(built["SmcController"]).read(n), n
 
 
-@pytest.mark.slow
+@pytest.mark.fmu
 def test_identification_is_repeatable(run):
     """Re-running the documented identification on a fresh build of AuvPlant gives the shipped
     vehicle file: its coefficients to rounding (the plant is deterministic), the same servos,
@@ -41,7 +42,7 @@ def test_identification_is_repeatable(run):
     assert run.vehicle.limits == shipped.limits and run.vehicle.speed_table == shipped.speed_table
 
 
-@pytest.mark.slow
+@pytest.mark.fmu
 def test_design_model_predicts_a_programme_it_was_not_fitted_on(run):
     """R^2 of the body accelerations on the held-out programme: >= 0.95 in every DOF (pitch is
     the weakest, the fins' stall being outside the model; measured 0.979)."""
@@ -50,7 +51,7 @@ def test_design_model_predicts_a_programme_it_was_not_fitted_on(run):
     assert r2["u"] > 0.99 and r2["v"] > 0.99
 
 
-@pytest.mark.slow
+@pytest.mark.fmu
 def test_trials_alone_leave_the_pitch_damping_undetermined(run):
     """Why the captive tests: fitted on the free-running programme alone, the pitch damping
     dq_dot/dq at trim is off the plant's by more than 50 % (the depth loop ties the stern
@@ -63,6 +64,7 @@ def test_trials_alone_leave_the_pitch_damping_undetermined(run):
         assert abs(A["both"][i, i] / plant_A[i, i] - 1) < 0.25
 
 
+@pytest.mark.scenario
 def test_the_mismatch_is_real_and_declared():
     """The design model is not the plant: its linearisation differs, and the analysis declares
     by how much and sizes the switching gains for it (eq. 3.12 r >= r_min per mode)."""
@@ -79,6 +81,7 @@ def test_the_mismatch_is_real_and_declared():
         assert m["switching_gain_r"] >= m["switching_gain_min"]
 
 
+@pytest.mark.scenario
 def test_the_analysis_declares_the_mismatch_to_another_remus():
     """Checked against Hall and Anstee's REMUS (``coefficient_set`` = 2: 1.8 times the axial
     drag, a 7 % longer fin arm), the declared mismatch grows where those figures act, the

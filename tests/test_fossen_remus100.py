@@ -10,11 +10,14 @@ import json
 import math
 from pathlib import Path
 
-from conftest import started
 import numpy as np
 import pytest
 
 from auvdock_fmu_base.signals import ACTUATOR_STATES, RIGID_BODY_STATES
+
+from helpers import started
+
+pytestmark = pytest.mark.fmu
 
 REFERENCE = json.loads((Path(__file__).parent / "vehicles" / "fossen_remus100_reference.json").read_text())
 FINE, COARSE = REFERENCE["runs"]          # the original at 1 ms and at 2 ms
@@ -61,8 +64,7 @@ def within_originals_error(ours, fine, coarse, floor):
     return np.abs(ours - (2.0 * fine - coarse)) < np.maximum(np.abs(fine - coarse), floor)
 
 
-@pytest.mark.parametrize("rpm", ["1200", pytest.param("600", marks=pytest.mark.slow),
-                                 pytest.param("900", marks=pytest.mark.slow), "1525"])
+@pytest.mark.parametrize("rpm", ["1200", "600", "900", "1525"])
 def test_steady_speed_at_each_rpm_is_the_originals(fossen_remus100, rpm):
     """From 1.5 m/s at a fixed rpm for as long as the original ran (60 s): the surge within
     the original's own integration error (the 1 and 2 ms runs differ by 1e-13 to 1e-9 m/s by
@@ -74,8 +76,7 @@ def test_steady_speed_at_each_rpm_is_the_originals(fossen_remus100, rpm):
                                   1e-7)
 
 
-@pytest.mark.parametrize("turn", [0, pytest.param(1, marks=pytest.mark.slow),
-                                  pytest.param(2, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("turn", [0, 1, 2])
 def test_turning_radius_is_the_originals(fossen_remus100, turn):
     """A fixed rudder from 2 m/s, the circle fitted to the last 40 s of 90 s as the original's
     was: the radius, the surge and the yaw rate within the original's own integration error

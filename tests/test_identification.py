@@ -18,6 +18,8 @@ from auvdock.identification import (
 )
 from auvdock_fmu_base.vehicle_file import ACTUATORS
 
+pytestmark = pytest.mark.fmu
+
 
 @pytest.fixture(scope="module")
 def envelopes(built):

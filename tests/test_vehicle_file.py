@@ -18,6 +18,8 @@ from auvdock_fmu_base.vehicle_file import (
 )
 from auvdock_smc.design_model import SHIPPED_VEHICLE, load_design_model
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def shipped():
